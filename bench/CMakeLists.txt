@@ -1,0 +1,8 @@
+# Benchmarks (Google Benchmark micro-benchmarks); `make bench` builds and runs them.
+find_package(benchmark REQUIRED)
+file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(bench_srcs)
+  add_executable(horizon_bench ${bench_srcs})
+  target_compile_options(horizon_bench PRIVATE ${HORIZON_WARNINGS})
+  target_link_libraries(horizon_bench PRIVATE horizon::horizon benchmark::benchmark)
+endif()

@@ -1,0 +1,19 @@
+# Finds the Debian packages Horizon is built on and bundles them into the interface target horizon_deps.
+find_package(PkgConfig REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
+pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3 fftw3f)
+pkg_check_modules(HDF5S REQUIRED IMPORTED_TARGET hdf5-serial)
+find_library(FFTW3_THREADS_LIB fftw3_threads REQUIRED)
+find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED)
+
+add_library(horizon_deps INTERFACE)
+target_link_libraries(horizon_deps INTERFACE
+  yaml-cpp fmt::fmt Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Threads::Threads
+  PkgConfig::MUPARSER PkgConfig::HDF5S ${FFTW3_THREADS_LIB} ${FFTW3F_THREADS_LIB} PkgConfig::FFTW3)

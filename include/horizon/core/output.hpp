@@ -1,0 +1,34 @@
+// Output directories: created on demand, locked against a second process, files written atomically.
+#pragma once
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+
+namespace horizon {
+
+/// Writes `content` to `path` through a temporary file in the same directory and a rename,
+/// so a reader (or a crash) never sees a half-written file. Throws RuntimeError on failure.
+void write_file_atomic(const std::filesystem::path& path, const std::string& content);
+
+/// An output directory held for the lifetime of the object: creates it, takes `.horizon.lock`
+/// (holding this process's PID) and refuses a directory that another live Horizon process holds,
+/// or one that holds a finished run's summary.json unless `force`.
+class OutputDir {
+ public:
+  OutputDir(std::filesystem::path dir, bool force);
+  ~OutputDir();
+  OutputDir(const OutputDir&) = delete;
+  OutputDir& operator=(const OutputDir&) = delete;
+
+  const std::filesystem::path& path() const { return dir_; }
+  std::filesystem::path file(const std::string& name) const { return dir_ / name; }
+  void write(const std::string& name, const std::string& content) const;
+  void write_json(const std::string& name, const nlohmann::json& j) const;
+
+ private:
+  std::filesystem::path dir_;
+  std::filesystem::path lock_;
+};
+
+}  // namespace horizon

@@ -1,0 +1,402 @@
+// Deck loading, overrides, typed reads with located errors, and unknown-key detection.
+#include "horizon/core/deck.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace horizon {
+namespace detail {
+struct DeckState {
+  std::string file;
+  YAML::Node root;
+  std::set<std::string> known;          // keys read by the problem
+  std::set<std::string> known_subtree;  // whole subtrees read at once (lists, free-form maps)
+  std::set<std::string> overridden;     // paths set on the command line
+};
+}  // namespace detail
+
+namespace {
+
+std::string join(const std::string& parent, const std::string& key) {
+  return parent.empty() ? key : parent + "." + key;
+}
+
+std::string describe(const YAML::Node& n) {
+  if (!n.IsDefined() || n.IsNull()) return "nothing";
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a list";
+  if (n.IsMap()) return "a map";
+  return "an unknown node";
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::vector<std::string> split_path(const std::string& path) {
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  std::string part;
+  while (std::getline(ss, part, '.')) parts.push_back(part);
+  return parts;
+}
+
+YAML::Node parse_yaml(const std::string& text, const std::string& name) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(fmt::format("{}:{}: YAML syntax error: {}", name, e.mark.line + 1, e.msg));
+  }
+}
+
+void apply_override(detail::DeckState& st, const std::string& text) {
+  auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError(fmt::format("{}:override: '{}': expected key.path=value", st.file, text));
+  std::string path = text.substr(0, eq);
+  // The value is YAML, except that only text starting with '{' or '[' makes a map or list: an
+  // expression such as "i==1 ? a : b" stays a string instead of becoming a YAML complex key.
+  std::string raw = text.substr(eq + 1);
+  bool collection = raw.find_first_not_of(" \t") != std::string::npos &&
+                    (raw[raw.find_first_not_of(" \t")] == '{' || raw[raw.find_first_not_of(" \t")] == '[');
+  YAML::Node value;
+  if (collection) {
+    value = parse_yaml(raw, st.file + ":override " + path);
+  } else {
+    try {
+      value = YAML::Load(raw);
+    } catch (const YAML::Exception&) {
+      value = YAML::Node(raw);
+    }
+    if (!value.IsScalar() && !value.IsNull()) value = YAML::Node(raw);
+  }
+  auto parts = split_path(path);
+  if (std::any_of(parts.begin(), parts.end(), [](const std::string& p) { return p.empty(); }))
+    throw InputError(fmt::format("{}:override: '{}': expected key.path=value", st.file, text));
+  if (!st.root.IsMap()) st.root = YAML::Node(YAML::NodeType::Map);
+  std::vector<YAML::Node> chain{st.root};
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node cur = chain.back();
+    YAML::Node next = cur[parts[i]];
+    if (!next.IsDefined() || next.IsNull()) {
+      cur[parts[i]] = YAML::Node(YAML::NodeType::Map);
+      next = cur[parts[i]];
+    } else if (!next.IsMap()) {
+      throw InputError(fmt::format("{}:override: {}: cannot set '{}' inside {}", st.file, path,
+                                   parts.back(), describe(next)));
+    }
+    chain.push_back(next);
+  }
+  chain.back()[parts.back()] = value;
+  st.overridden.insert(path);
+}
+
+}  // namespace
+
+DeckNode::DeckNode(std::shared_ptr<detail::DeckState> state, YAML::Node node, std::string path)
+    : state_(std::move(state)), node_(std::move(node)), path_(std::move(path)) {}
+
+std::string DeckNode::where() const {
+  for (const auto& o : state_->overridden)
+    if (path_ == o || path_.rfind(o + ".", 0) == 0 || path_.rfind(o + "[", 0) == 0)
+      return state_->file + ":override";
+  if (node_.IsDefined() && node_.Mark().line >= 0)
+    return fmt::format("{}:{}", state_->file, node_.Mark().line + 1);
+  return state_->file;
+}
+
+void DeckNode::fail(const std::string& message) const {
+  throw InputError(fmt::format("{}: {}: {}", where(), path_.empty() ? "(top level)" : path_, message));
+}
+
+void DeckNode::fail_at(const std::string& key, const std::string& message) const {
+  if (has(key)) sub(key).fail(message);
+  throw InputError(fmt::format("{}: {}: {}", where(), join(path_, key), message));
+}
+
+bool DeckNode::has(const std::string& key) const {
+  if (!node_.IsMap()) return false;
+  const YAML::Node& c = node_;
+  YAML::Node v = c[key];
+  return v.IsDefined() && !v.IsNull();
+}
+
+DeckNode DeckNode::sub(const std::string& key) const {
+  const YAML::Node& c = node_;
+  return DeckNode(state_, c[key], join(path_, key));
+}
+
+void DeckNode::mark(const std::string& key) const { state_->known.insert(join(path_, key)); }
+
+DeckNode DeckNode::child(const std::string& key) const {
+  mark(key);
+  if (!has(key)) fail_at(key, "required section is missing");
+  return sub(key);
+}
+
+std::optional<DeckNode> DeckNode::optional_child(const std::string& key) const {
+  mark(key);
+  if (!has(key)) return std::nullopt;
+  return sub(key);
+}
+
+DeckNode DeckNode::section(const std::string& key) const {
+  mark(key);
+  if (!has(key)) node_[key] = YAML::Node(YAML::NodeType::Map);
+  DeckNode s = sub(key);
+  if (!s.is_map()) s.fail("expected a map of settings, got " + describe(s.yaml()));
+  return s;
+}
+
+DeckNode DeckNode::at(std::size_t i) const {
+  std::string p = fmt::format("{}[{}]", path_, i);
+  state_->known.insert(p);
+  return DeckNode(state_, node_[i], p);
+}
+
+std::vector<std::string> DeckNode::keys() const {
+  std::vector<std::string> out;
+  if (node_.IsMap())
+    for (const auto& kv : node_) out.push_back(kv.first.as<std::string>());
+  return out;
+}
+
+double DeckNode::as_number() const {
+  if (!node_.IsScalar()) fail("expected a number, got " + describe(node_));
+  double v = 0;
+  try {
+    v = node_.as<double>();
+  } catch (const YAML::Exception&) {
+    fail("expected a number, got " + describe(node_));
+  }
+  if (!std::isfinite(v)) fail("expected a finite number, got " + describe(node_));
+  return v;
+}
+
+std::string DeckNode::as_scalar_text() const {
+  if (!node_.IsScalar()) fail("expected a number or an expression, got " + describe(node_));
+  return node_.Scalar();
+}
+
+double DeckNode::number(const std::string& key) const {
+  mark(key);
+  if (!has(key)) fail_at(key, "required key is missing: expected a number");
+  return sub(key).as_number();
+}
+
+double DeckNode::number(const std::string& key, double fallback) const {
+  if (!has(key)) {
+    mark(key);
+    node_[key] = fallback;
+    return fallback;
+  }
+  return number(key);
+}
+
+long long DeckNode::integer(const std::string& key) const {
+  mark(key);
+  if (!has(key)) fail_at(key, "required key is missing: expected an integer");
+  DeckNode s = sub(key);
+  if (!s.node_.IsScalar()) s.fail("expected an integer, got " + describe(s.node_));
+  try {
+    return s.node_.as<long long>();
+  } catch (const YAML::Exception&) {
+    s.fail("expected an integer, got " + describe(s.node_));
+  }
+}
+
+long long DeckNode::integer(const std::string& key, long long fallback) const {
+  if (!has(key)) {
+    mark(key);
+    node_[key] = fallback;
+    return fallback;
+  }
+  return integer(key);
+}
+
+bool DeckNode::boolean(const std::string& key, bool fallback) const {
+  mark(key);
+  if (!has(key)) {
+    node_[key] = fallback;
+    return fallback;
+  }
+  DeckNode s = sub(key);
+  try {
+    if (s.node_.IsScalar()) return s.node_.as<bool>();
+  } catch (const YAML::Exception&) {
+  }
+  s.fail("expected true or false, got " + describe(s.node_));
+}
+
+std::string DeckNode::string(const std::string& key) const {
+  mark(key);
+  if (!has(key)) fail_at(key, "required key is missing: expected a string");
+  DeckNode s = sub(key);
+  if (!s.node_.IsScalar()) s.fail("expected a string, got " + describe(s.node_));
+  return s.node_.Scalar();
+}
+
+std::string DeckNode::string(const std::string& key, const std::string& fallback) const {
+  if (!has(key)) {
+    mark(key);
+    node_[key] = fallback;
+    return fallback;
+  }
+  return string(key);
+}
+
+std::string DeckNode::choice(const std::string& key, const std::vector<std::string>& choices) const {
+  std::string v = string(key);
+  if (std::find(choices.begin(), choices.end(), v) == choices.end())
+    sub(key).fail(fmt::format("expected one of {}, got '{}'", fmt::join(choices, " | "), v));
+  return v;
+}
+
+std::string DeckNode::choice(const std::string& key, const std::vector<std::string>& choices,
+                             const std::string& fallback) const {
+  if (!has(key)) {
+    mark(key);
+    node_[key] = fallback;
+    return fallback;
+  }
+  return choice(key, choices);
+}
+
+std::vector<double> DeckNode::numbers(const std::string& key) const {
+  mark(key);
+  if (!has(key)) fail_at(key, "required key is missing: expected a list of numbers");
+  DeckNode s = sub(key);
+  if (!s.node_.IsSequence()) s.fail("expected a list of numbers, got " + describe(s.node_));
+  s.mark_all_known();
+  std::vector<double> out;
+  for (std::size_t i = 0; i < s.node_.size(); ++i)
+    out.push_back(DeckNode(state_, s.node_[i], fmt::format("{}[{}]", s.path_, i)).as_number());
+  return out;
+}
+
+std::vector<long long> DeckNode::integers(const std::string& key) const {
+  mark(key);
+  if (!has(key)) fail_at(key, "required key is missing: expected a list of integers");
+  DeckNode s = sub(key);
+  if (!s.node_.IsSequence()) s.fail("expected a list of integers, got " + describe(s.node_));
+  s.mark_all_known();
+  std::vector<long long> out;
+  for (std::size_t i = 0; i < s.node_.size(); ++i) {
+    DeckNode e(state_, s.node_[i], fmt::format("{}[{}]", s.path_, i));
+    try {
+      if (!e.node_.IsScalar()) throw YAML::Exception(YAML::Mark::null_mark(), "");
+      out.push_back(e.node_.as<long long>());
+    } catch (const YAML::Exception&) {
+      e.fail("expected an integer, got " + describe(e.node_));
+    }
+  }
+  return out;
+}
+
+std::string DeckNode::scalar_text(const std::string& key) const {
+  mark(key);
+  if (!has(key)) fail_at(key, "required key is missing: expected a number or an expression");
+  return sub(key).as_scalar_text();
+}
+
+std::string DeckNode::scalar_text(const std::string& key, const std::string& fallback) const {
+  if (!has(key)) {
+    mark(key);
+    node_[key] = fallback;
+    return fallback;
+  }
+  return scalar_text(key);
+}
+
+void DeckNode::mark_all_known() const { state_->known_subtree.insert(path_); }
+
+void DeckNode::set_resolved(const std::string& key, const YAML::Node& value) const {
+  mark(key);
+  node_[key] = value;
+}
+
+Deck Deck::from_string(const std::string& text, const std::string& name,
+                       const std::vector<std::string>& overrides) {
+  auto st = std::make_shared<detail::DeckState>();
+  st->file = name;
+  st->root = parse_yaml(text, name);
+  if (st->root.IsNull() || !st->root.IsDefined()) st->root = YAML::Node(YAML::NodeType::Map);
+  if (!st->root.IsMap())
+    throw InputError(fmt::format("{}:1: (top level): expected a map of deck keys, got {}", name,
+                                 describe(st->root)));
+  for (const auto& o : overrides) apply_override(*st, o);
+  return Deck(st);
+}
+
+Deck Deck::load(const std::string& file, const std::vector<std::string>& overrides) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open the deck file", file));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return from_string(ss.str(), file, overrides);
+}
+
+DeckNode Deck::root() const { return DeckNode(state_, state_->root, ""); }
+
+const std::string& Deck::file() const { return state_->file; }
+
+namespace {
+void walk_unused(const std::shared_ptr<detail::DeckState>& st, const YAML::Node& node,
+                 const std::string& path) {
+  if (st->known_subtree.count(path)) return;
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      std::string key = kv.first.as<std::string>();
+      std::string p = join(path, key);
+      if (!st->known.count(p) && !st->known_subtree.count(p)) {
+        // Suggest the closest key that is valid at this level.
+        std::string best;
+        std::size_t best_d = 3;
+        std::vector<std::string> siblings;
+        std::string prefix = path.empty() ? "" : path + ".";
+        for (const auto& k : st->known) {
+          if (k.rfind(prefix, 0) != 0) continue;
+          std::string rest = k.substr(prefix.size());
+          if (rest.find('.') != std::string::npos || rest.find('[') != std::string::npos) continue;
+          siblings.push_back(rest);
+          std::size_t d = edit_distance(rest, key);
+          if (d < best_d) best_d = d, best = rest;
+        }
+        DeckNode n(st, kv.first, p);
+        std::string msg = fmt::format("unknown key '{}'", key);
+        if (!best.empty()) msg += fmt::format(" (did you mean '{}'?)", best);
+        else if (!siblings.empty()) msg += fmt::format(" (expected one of: {})", fmt::join(siblings, ", "));
+        n.fail(msg);
+      }
+      walk_unused(st, kv.second, p);
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      std::string p = fmt::format("{}[{}]", path, i);
+      if (st->known.count(p)) walk_unused(st, node[i], p);
+    }
+  }
+}
+}  // namespace
+
+void Deck::check_unused() const { walk_unused(state_, state_->root, ""); }
+
+std::string Deck::resolved() const {
+  YAML::Emitter out;
+  out << state_->root;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace horizon
