@@ -7,6 +7,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
+find_package(LAPACK REQUIRED)
 pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3 fftw3f)
 pkg_check_modules(HDF5S REQUIRED IMPORTED_TARGET hdf5-serial)
@@ -15,5 +16,5 @@ find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED)
 
 add_library(horizon_deps INTERFACE)
 target_link_libraries(horizon_deps INTERFACE
-  yaml-cpp fmt::fmt Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Threads::Threads
+  yaml-cpp fmt::fmt Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Threads::Threads LAPACK::LAPACK
   PkgConfig::MUPARSER PkgConfig::HDF5S ${FFTW3_THREADS_LIB} ${FFTW3F_THREADS_LIB} PkgConfig::FFTW3)

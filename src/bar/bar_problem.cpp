@@ -23,7 +23,9 @@ using bar::EndType;
 // Variables of the user expressions (documented in docs/bar.md).
 const std::vector<std::string> kLoadVars = {"x", "h", "delta", "delta_v", "i", "n", "m", "L", "length", "EA"};
 const std::vector<std::string> kExactVars = {"x", "h", "delta", "n", "m", "L", "length", "EA"};
-const std::vector<std::string> kBoundaryVars = {"h", "delta", "n", "m", "L", "length", "EA"};
+// paper_factor: the factor the paper takes out of its matrices, beta = EA/(2h^2) for LLEM (Fig. 7) and
+// alpha = kappa delta^2/(16 h^2) = EA/(8h^2) for EDM and VHM (Figs. 4, 6).
+const std::vector<std::string> kBoundaryVars = {"h", "delta", "n", "m", "L", "length", "EA", "paper_factor"};
 const std::vector<std::string> kIndexVars = {"n", "m"};
 
 struct Resolution {
@@ -43,10 +45,11 @@ struct ErrorSpec {
   Expression to{"n", kIndexVars};
 };
 
-int as_index(double v, const char* what, const DeckNode& node, const std::string& key) {
+template <class Fail>
+int as_index(double v, const char* what, Fail&& fail) {
   double r = std::round(v);
   if (std::abs(v - r) > 1e-9 * std::max(1.0, std::abs(v)) || std::abs(r) > 1e9)
-    node.fail_at(key, fmt::format("{} = {} is not an integer", what, v));
+    fail(fmt::format("{} = {} is not an integer", what, v));
   return static_cast<int>(r);
 }
 
@@ -62,7 +65,9 @@ class BarProblem final : public Problem {
   void read(const DeckNode& root);
   Resolution resolve(std::optional<double> n, std::optional<double> m, std::optional<double> horizon,
                      const DeckNode& at, const std::string& key) const;
-  nlohmann::json run_one(const Resolution& r, const OutputDir& out, const std::string& csv_name) const;
+  nlohmann::json run_one(bar::Method method, const Resolution& r, const OutputDir& out,
+                         const std::string& csv_name) const;
+  void check_error_nodes(const Resolution& r, const DeckNode& err) const;
 
   bar::Method method_ = bar::Method::vhm;
   double length_ = 1, EA_ = 1;
@@ -76,39 +81,46 @@ class BarProblem final : public Problem {
   std::string vary_;
   std::vector<Resolution> study_;
   std::vector<double> study_values_;
+  std::vector<bar::Method> methods_;  // study.methods, or just bar.method
   std::filesystem::path out_dir_;
 };
 
 Resolution BarProblem::resolve(std::optional<double> n, std::optional<double> m, std::optional<double> horizon,
                                const DeckNode& at, const std::string& key) const {
   Resolution r;
+  auto fail = [&](const std::string& msg) {
+    if (key.empty()) at.fail(msg);
+    at.fail_at(key, msg);
+  };
   const double L = length_;
   if (method_ == bar::Method::llem && n && !m && !horizon) m = 1.0;
   int given = int(n.has_value()) + int(m.has_value()) + int(horizon.has_value());
   if (given < 2)
-    at.fail_at(key, "give two of bar.n, bar.m and bar.horizon (the third is derived)");
+    fail("give two of bar.n, bar.m and bar.horizon (the third is derived)");
   if (n && m) {
-    r.n = as_index(*n, "n", at, key);
-    r.m = as_index(*m, "m", at, key);
+    r.n = as_index(*n, "n", fail);
+    r.m = as_index(*m, "m", fail);
     r.horizon = r.m * L / r.n;
     if (horizon && std::abs(*horizon - r.horizon) > 1e-9 * r.horizon)
-      at.fail_at(key, fmt::format("inconsistent: horizon = {} but m*length/n = {}", *horizon, r.horizon));
+      fail(fmt::format("inconsistent: horizon = {} but m*length/n = {}", *horizon, r.horizon));
   } else if (m && horizon) {
-    r.m = as_index(*m, "m", at, key);
-    if (!(*horizon > 0)) at.fail_at(key, "horizon must be > 0");
-    r.n = as_index(r.m * L / *horizon, "n = m*length/horizon", at, key);
+    r.m = as_index(*m, "m", fail);
+    if (!(*horizon > 0)) fail("horizon must be > 0");
+    r.n = as_index(r.m * L / *horizon, "n = m*length/horizon", fail);
     r.horizon = *horizon;
   } else {
-    r.n = as_index(*n, "n", at, key);
-    if (!(*horizon > 0)) at.fail_at(key, "horizon must be > 0");
-    r.m = as_index(*horizon * r.n / L, "m = horizon*n/length", at, key);
+    r.n = as_index(*n, "n", fail);
+    if (!(*horizon > 0)) fail("horizon must be > 0");
+    r.m = as_index(*horizon * r.n / L, "m = horizon*n/length", fail);
     r.horizon = *horizon;
   }
-  if (r.n < 2) at.fail_at(key, fmt::format("n = {}: the bar needs at least 2 intervals", r.n));
-  if (r.m < 1) at.fail_at(key, fmt::format("m = {}: expected an integer >= 1", r.m));
-  if (r.n > 100000000) at.fail_at(key, fmt::format("n = {} is too large (at most 1e8)", r.n));
-  if (method_ != bar::Method::llem && r.m > r.n)
-    at.fail_at(key, fmt::format("the horizon ({}) is longer than the bar (m = {} > n = {})", r.horizon, r.m, r.n));
+  if (r.n < 2) fail(fmt::format("n = {}: the bar needs at least 2 intervals", r.n));
+  if (r.m < 1) fail(fmt::format("m = {}: expected an integer >= 1", r.m));
+  if (r.n > 100000000) fail(fmt::format("n = {} is too large (at most 1e8)", r.n));
+  bool all_llem = method_ == bar::Method::llem;
+  for (auto mm : methods_) all_llem = all_llem && mm == bar::Method::llem;
+  if (!all_llem && r.m > r.n)
+    fail(fmt::format("the horizon ({}) is longer than the bar (m = {} > n = {})", r.horizon, r.m, r.n));
   return r;
 }
 
@@ -152,16 +164,34 @@ void BarProblem::read(const DeckNode& root) {
   error_.metric = err.choice("metric", {"relative", "absolute", "signed_relative"}, "relative");
   error_.from = read_expression(err, "from", kIndexVars, "1");
   error_.to = read_expression(err, "to", kIndexVars, "n");
-  if (!exact_ && root.has("error") && err.size() > 3) err.fail("error settings need `exact`");
 
+  methods_ = {method_};
   if (auto st = root.optional_child("study")) {
-    if (!st->is_map()) st->fail("expected {vary: horizon|m|n, values: [...]}");
-    vary_ = st->choice("vary", {"horizon", "m", "n"});
-    study_values_ = st->numbers("values");
-    if (study_values_.empty()) st->fail_at("values", "expected at least one value");
+    if (!st->is_map()) st->fail("expected {vary: horizon|m|n, values: [...], methods: [...]}");
+    if (st->has("methods")) {
+      DeckNode ms = st->child("methods");
+      if (!ms.is_sequence() || ms.size() == 0) ms.fail("expected a list of bar methods, e.g. [edm, edm1, edm2]");
+      methods_.clear();
+      for (std::size_t k = 0; k < ms.size(); ++k) {
+        DeckNode e = ms.at(k);
+        std::string name = e.is_scalar() ? e.as_scalar_text() : "";
+        try {
+          methods_.push_back(bar::parse_method(name));
+        } catch (const std::invalid_argument&) {
+          e.fail(fmt::format("expected one of {}, got '{}'", fmt::join(bar_methods(), " | "), name));
+        }
+        if (full_system_ && methods_.back() != bar::Method::edm && methods_.back() != bar::Method::edm1 &&
+            methods_.back() != bar::Method::edm2)
+          e.fail("bar.system: full exists only for the EDM methods");
+      }
+    }
+    if (st->has("vary") || !st->has("methods")) {
+      vary_ = st->choice("vary", {"horizon", "m", "n"});
+      study_values_ = st->numbers("values");
+      if (study_values_.empty()) st->fail_at("values", "expected at least one value");
+    }
     for (std::size_t k = 0; k < study_values_.size(); ++k) {
       double v = study_values_[k];
-      std::string key = fmt::format("values[{}]", k);
       std::optional<double> n = n_, m = m_, h = horizon_;
       if (vary_ == "horizon") {
         h = v;
@@ -176,30 +206,41 @@ void BarProblem::read(const DeckNode& root) {
         if (m_) h.reset();
         else m.reset();
       }
-      study_.push_back(resolve(n, m, h, *st, "values"));
-      (void)key;
+      study_.push_back(resolve(n, m, h, st->child("values").at(k), ""));
     }
   }
+  check_error_nodes(base_, err);
+  for (const auto& r : study_) check_error_nodes(r, err);
 
   DeckNode out = root.section("output");
   out_dir_ = out.string("dir", "out/bar");
   if (out_dir_.empty()) out.fail_at("dir", "expected a directory name");
 }
 
+void BarProblem::check_error_nodes(const Resolution& r, const DeckNode& err) const {
+  int from = int(std::lround(error_.from({double(r.n), double(r.m)})));
+  int to = int(std::lround(error_.to({double(r.n), double(r.m)})));
+  if (from < 0 || from > r.n) err.fail_at("from", fmt::format("gives node {}, outside 0..n = 0..{}", from, r.n));
+  if (to < from || to > r.n)
+    err.fail_at("to", fmt::format("gives node {}, expected error.from ({}) <= to <= n ({})", to, from, r.n));
+}
+
 std::string fmt_g(double v) { return fmt::format("{:.17g}", v); }
 
-nlohmann::json BarProblem::run_one(const Resolution& r, const OutputDir& out, const std::string& csv_name) const {
+nlohmann::json BarProblem::run_one(bar::Method method, const Resolution& r, const OutputDir& out,
+                                   const std::string& csv_name) const {
   const double h = length_ / r.n;
   const double delta = r.m * h;
   BarSpec spec;
-  spec.method = method_;
+  spec.method = method;
   spec.length = length_;
   spec.EA = EA_;
   spec.n = r.n;
   spec.m = r.m;
   spec.full_system = full_system_;
+  const double paper_factor = method == bar::Method::llem ? EA_ / (2 * h * h) : EA_ / (8 * h * h);
   auto end_value = [&](const EndSpec& e) {
-    return End{e.type, e.value({h, delta, double(r.n), double(r.m), length_, length_, EA_})};
+    return End{e.type, e.value({h, delta, double(r.n), double(r.m), length_, length_, EA_, paper_factor})};
   };
   spec.left = end_value(*left_);
   spec.right = end_value(*right_);
@@ -218,7 +259,7 @@ nlohmann::json BarProblem::run_one(const Resolution& r, const OutputDir& out, co
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   nlohmann::json j;
-  j["method"] = bar::method_name(method_);
+  j["method"] = bar::method_name(method);
   j["n"] = r.n;
   j["m"] = r.m;
   j["h"] = h;
@@ -253,8 +294,6 @@ nlohmann::json BarProblem::run_one(const Resolution& r, const OutputDir& out, co
     // The deck's error convention (metric over nodes from..to).
     int from = int(std::lround(error_.from({double(r.n), double(r.m)})));
     int to = int(std::lround(error_.to({double(r.n), double(r.m)})));
-    if (from < 0 || to > r.n || from > to)
-      throw RuntimeError(fmt::format("error.from/error.to give nodes {}..{}, outside 0..{}", from, to, r.n));
     double val = 0;
     double signed_max = -std::numeric_limits<double>::infinity();
     for (int i = from; i <= to; ++i) {
@@ -277,44 +316,56 @@ nlohmann::json BarProblem::run(const OutputDir& out, const RunOptions& options) 
   nlohmann::json summary;
   summary["problem"] = "bar";
   summary["status"] = "completed";
-  if (study_.empty()) {
-    nlohmann::json j = run_one(base_, out, "solution.csv");
-    summary.update(j);
+  if (study_.empty() && methods_.size() == 1) {
+    summary.update(run_one(methods_[0], base_, out, "solution.csv"));
     return summary;
   }
-  summary["method"] = bar::method_name(method_);
-  summary["study"] = {{"vary", vary_}, {"values", study_values_}};
+  // A study: for each method, one run per value (or one run at the deck's resolution).
+  std::vector<Resolution> resolutions = study_.empty() ? std::vector<Resolution>{base_} : study_;
+  std::vector<double> values = study_values_;
+  if (values.empty()) values.push_back(0.0);
+  summary["method"] = bar::method_name(methods_[0]);
+  nlohmann::json methods = nlohmann::json::array();
+  for (auto m : methods_) methods.push_back(bar::method_name(m));
+  summary["study"] = {{"vary", vary_.empty() ? "method" : vary_}, {"values", study_values_}, {"methods", methods}};
   nlohmann::json runs = nlohmann::json::array();
+  nlohmann::json rates = nlohmann::json::array();
   std::ostringstream csv;
-  csv << "run,value,n,m,h,horizon,max_relative_error,max_absolute_error,error,rate_max_relative_error,rate_error,solution_file\n";
-  for (std::size_t k = 0; k < study_.size(); ++k) {
-    std::string name = fmt::format("solution-{:02d}.csv", k);
-    nlohmann::json j = run_one(study_[k], out, name);
-    j["value"] = study_values_[k];
-    // Observed rate between consecutive runs in h: log(e_{k-1}/e_k) / log(h_{k-1}/h_k).
-    for (const char* key : {"max_relative_error", "error"}) {
-      std::string rk = std::string("rate_") + key;
-      j[rk] = nullptr;
-      if (k > 0 && j.contains(key)) {
-        const auto& prev = runs[k - 1];
-        double e0 = prev[key], e1 = j[key], h0 = prev["h"], h1 = j["h"];
-        if (e0 > 0 && e1 > 0 && h0 != h1) j[rk] = std::log(e0 / e1) / std::log(h0 / h1);
+  csv << "run,method,value,n,m,h,horizon,max_relative_error,max_absolute_error,error,"
+         "rate_max_relative_error,rate_error,solution_file\n";
+  const std::size_t total = methods_.size() * resolutions.size();
+  for (std::size_t mi = 0; mi < methods_.size(); ++mi) {
+    for (std::size_t k = 0; k < resolutions.size(); ++k) {
+      const std::size_t run = mi * resolutions.size() + k;
+      std::string name = fmt::format("solution-{}-{:02d}.csv", bar::method_name(methods_[mi]), k);
+      nlohmann::json j = run_one(methods_[mi], resolutions[k], out, name);
+      j["value"] = values[k];
+      // Observed rate between consecutive runs of one method, in h: log(e_{k-1}/e_k) / log(h_{k-1}/h_k).
+      for (const char* key : {"max_relative_error", "error"}) {
+        std::string rk = std::string("rate_") + key;
+        j[rk] = nullptr;
+        if (k > 0 && j.contains(key)) {
+          const auto& prev = runs[run - 1];
+          double e0 = prev[key], e1 = j[key], h0 = prev["h"], h1 = j["h"];
+          if (e0 > 0 && e1 > 0 && h0 != h1) j[rk] = std::log(e0 / e1) / std::log(h0 / h1);
+        }
       }
+      if (k > 0) rates.push_back(j["rate_max_relative_error"]);
+      auto num = [&](const char* key) {
+        return j.contains(key) && !j[key].is_null() ? fmt_g(j[key].get<double>()) : std::string();
+      };
+      csv << run << ',' << bar::method_name(methods_[mi]) << ',' << fmt_g(values[k]) << ',' << resolutions[k].n
+          << ',' << resolutions[k].m << ',' << num("h") << ',' << num("horizon") << ',' << num("max_relative_error")
+          << ',' << num("max_absolute_error") << ',' << num("error") << ',' << num("rate_max_relative_error") << ','
+          << num("rate_error") << ',' << name << '\n';
+      runs.push_back(j);
+      out.write("study.csv", csv.str());  // rewritten after each run: an interruption keeps what was done
+      if (!options.quiet)
+        std::fprintf(stderr, "horizon: run %zu/%zu (%s, n = %d, m = %d) done\n", run + 1, total,
+                     bar::method_name(methods_[mi]).c_str(), resolutions[k].n, resolutions[k].m);
     }
-    auto num = [&](const char* key) {
-      return j.contains(key) && !j[key].is_null() ? fmt_g(j[key].get<double>()) : std::string();
-    };
-    csv << k << ',' << fmt_g(study_values_[k]) << ',' << study_[k].n << ',' << study_[k].m << ',' << num("h") << ','
-        << num("horizon") << ',' << num("max_relative_error") << ',' << num("max_absolute_error") << ','
-        << num("error") << ',' << num("rate_max_relative_error") << ',' << num("rate_error") << ',' << name << '\n';
-    runs.push_back(j);
-    out.write("study.csv", csv.str());  // rewritten after each run: an interruption keeps what was done
-    if (!options.quiet) std::fprintf(stderr, "horizon: run %zu/%zu (n = %d, m = %d) done\n", k + 1, study_.size(),
-                                     study_[k].n, study_[k].m);
   }
   summary["runs"] = runs;
-  nlohmann::json rates = nlohmann::json::array();
-  for (std::size_t k = 1; k < runs.size(); ++k) rates.push_back(runs[k]["rate_max_relative_error"]);
   summary["rates"] = rates;
   return summary;
 }

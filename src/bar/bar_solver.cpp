@@ -1,8 +1,7 @@
 // Sparse assembly of the bar systems of Figs. 3, 4, 6 and 7 and their direct solution.
 #include "horizon/bar/bar_solver.hpp"
 
-#include <Eigen/Sparse>
-#include <Eigen/SparseLU>
+#include <Eigen/Core>
 
 #include <algorithm>
 #include <stdexcept>
@@ -33,15 +32,22 @@ std::string method_name(Method m) {
 
 namespace {
 
-using Triplets = std::vector<Eigen::Triplet<double>>;
-
-/// Maps node index k (possibly a ghost, -m <= k <= n+m) to a column, and collects row entries.
+/// The system in LAPACK band storage, filled row by row: node k (possibly a ghost, -m <= k <= n+m)
+/// is column k + offset.
 struct Assembler {
-  int offset = 0;  // column of node k is k + offset
-  int rows = 0;
-  Triplets t;
+  Assembler(int rows_, int offset_, int band) : offset(offset_), rows(rows_), kl(band), ku(band) {
+    ldab = 2 * kl + ku + 1;
+    ab.assign(static_cast<std::size_t>(ldab) * rows, 0.0);
+    rhs = Eigen::VectorXd::Zero(rows);
+  }
+  void add(int row, int node, double v) {
+    int col = node + offset;
+    // A(row, col) -> AB(kl + ku + row - col, col), 0-based, column-major.
+    ab[static_cast<std::size_t>(col) * ldab + kl + ku + row - col] += v;
+  }
+  int offset, rows, kl, ku, ldab;
+  std::vector<double> ab;
   Eigen::VectorXd rhs;
-  void add(int row, int node, double v) { t.emplace_back(row, node + offset, v); }
 };
 
 /// Neumann row at the right (sign +1) or left (sign -1) end: EA u'(end) = g, one-sided, second order.
@@ -66,9 +72,27 @@ double edm_row_factor(const BarSpec& s, int i) {
   return 1.0;
 }
 
+// LAPACK's banded LU with partial pivoting (Debian liblapack).
+extern "C" void dgbsv_(const int* n, const int* kl, const int* ku, const int* nrhs, double* ab, const int* ldab,
+                       int* ipiv, double* b, const int* ldb, int* info);
+
+/// Solves the assembled banded system with dgbsv: O(N kl ku) work (n = 10^6 in a fraction of a second).
+Eigen::VectorXd solve_banded(Assembler& a) {
+  std::vector<int> ipiv(a.rows);
+  Eigen::VectorXd u = a.rhs;
+  const int nrhs = 1;
+  int info = 0;
+  dgbsv_(&a.rows, &a.kl, &a.ku, &nrhs, a.ab.data(), &a.ldab, ipiv.data(), u.data(), &a.rows, &info);
+  if (info != 0)
+    throw std::runtime_error(info > 0 ? "the bar system is singular (LAPACK dgbsv: zero pivot)"
+                                      : "LAPACK dgbsv rejected its arguments");
+  return u;
+}
+
 }  // namespace
 
-BarSolution solve_bar(const BarSpec& s) {
+namespace {
+Assembler assemble(const BarSpec& s) {
   if (s.n < 2) throw std::invalid_argument("the bar needs n >= 2 intervals");
   if (s.m < 1) throw std::invalid_argument("m = delta/h must be >= 1");
   if (s.method != Method::llem && s.m > s.n)
@@ -86,10 +110,10 @@ BarSolution solve_bar(const BarSpec& s) {
   const bool full = edm && s.full_system;
   const int ghosts = full ? s.m : 0;
 
-  Assembler a;
-  a.offset = ghosts;
-  a.rows = n + 1 + 2 * ghosts;
-  a.rhs = Eigen::VectorXd::Zero(a.rows);
+  // Bandwidth: the stencil reaches m nodes (2m across a ghost row of the full system); the
+  // Neumann rows reach 2.
+  const int reach = s.method == Method::llem ? 1 : s.m;
+  Assembler a(n + 1 + 2 * ghosts, ghosts, std::max(2, full ? 2 * reach : reach));
   auto row_of = [&](int node) { return node + ghosts; };
 
   // Interior rows i = 1..n-1.
@@ -158,15 +182,16 @@ BarSolution solve_bar(const BarSpec& s) {
     a.add(rr, n + k, row_scale), a.add(rr, n, -2.0 * row_scale), a.add(rr, n - k, row_scale);
   }
 
-  Eigen::SparseMatrix<double> A(a.rows, a.rows);
-  A.setFromTriplets(a.t.begin(), a.t.end());
-  A.makeCompressed();
-  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
-  lu.compute(A);
-  if (lu.info() != Eigen::Success) throw std::runtime_error("sparse LU factorisation failed: " + lu.lastErrorMessage());
-  Eigen::VectorXd u = lu.solve(a.rhs);
-  if (lu.info() != Eigen::Success) throw std::runtime_error("sparse LU solve failed");
+  return a;
+}
+}  // namespace
 
+BarSolution solve_bar(const BarSpec& s) {
+  Assembler a = assemble(s);
+  const int n = s.n, ghosts = a.offset;
+  const double h = s.length / n;
+  auto row_of = [&](int node) { return node + ghosts; };
+  Eigen::VectorXd u = solve_banded(a);
   BarSolution sol;
   sol.unknowns = a.rows;
   sol.x.resize(n + 1);
@@ -176,6 +201,19 @@ BarSolution solve_bar(const BarSpec& s) {
     sol.u[i] = u[row_of(i)];
   }
   return sol;
+}
+
+
+DenseSystem assemble_dense(const BarSpec& s) {
+  Assembler a = assemble(s);
+  DenseSystem d;
+  d.offset = a.offset;
+  d.A = Eigen::MatrixXd::Zero(a.rows, a.rows);
+  for (int col = 0; col < a.rows; ++col)
+    for (int row = std::max(0, col - a.ku); row <= std::min(a.rows - 1, col + a.kl); ++row)
+      d.A(row, col) = a.ab[static_cast<std::size_t>(col) * a.ldab + a.kl + a.ku + row - col];
+  d.b = a.rhs;
+  return d;
 }
 
 }  // namespace horizon::bar

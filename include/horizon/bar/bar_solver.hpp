@@ -1,5 +1,7 @@
 // Assembly and direct solve of the 1D static bar for LLEM, EDM (full and reduced), EDM I/II and VHM.
 #pragma once
+#include <Eigen/Core>
+
 #include <functional>
 #include <string>
 #include <vector>
@@ -56,5 +58,14 @@ struct BarSolution {
 ///   VHM:  the EDM stencil with the local horizon min(i, n-i, m) h and kappa_bar delta_v^2 = kappa delta^2
 ///         (eqs. 37, 41; Fig. 6)
 BarSolution solve_bar(const BarSpec& spec);
+
+/// The system solve_bar() solves, as a dense matrix (tests, small n). Column/row k + offset holds node k
+/// (offset = m for the full EDM system, whose first and last m unknowns are the ghosts, else 0).
+struct DenseSystem {
+  Eigen::MatrixXd A;
+  Eigen::VectorXd b;
+  int offset = 0;
+};
+DenseSystem assemble_dense(const BarSpec& spec);
 
 }  // namespace horizon::bar

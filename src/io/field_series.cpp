@@ -1,0 +1,256 @@
+// HDF5 + XDMF 2 time series of grid fields (one HDF5 group per output, an .xmf index rewritten atomically).
+#include "horizon/io/field_series.hpp"
+
+#include <fmt/format.h>
+#include <hdf5.h>
+
+#include <algorithm>
+#include <set>
+#include <system_error>
+#include <utility>
+
+#include "horizon/core/errors.hpp"
+#include "horizon/core/output.hpp"
+
+namespace horizon::io {
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Owns one HDF5 identifier and closes it with the matching H5?close.
+class H5Id {
+ public:
+  H5Id(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  ~H5Id() { reset(); }
+  H5Id(const H5Id&) = delete;
+  H5Id& operator=(const H5Id&) = delete;
+  H5Id(H5Id&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), close_(o.close_) {}
+  H5Id& operator=(H5Id&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = std::exchange(o.id_, H5I_INVALID_HID);
+      close_ = o.close_;
+    }
+    return *this;
+  }
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  void reset() {
+    if (id_ >= 0) close_(id_);
+    id_ = H5I_INVALID_HID;
+  }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+/// The innermost description on HDF5's error stack (the root cause), or "" when the stack is empty.
+std::string hdf5_cause() {
+  std::string cause;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_DOWNWARD,
+      [](unsigned, const H5E_error2_t* e, void* out) -> herr_t {
+        if (e->desc && *e->desc) *static_cast<std::string*>(out) = e->desc;
+        return 0;
+      },
+      &cause);
+  H5Eclear2(H5E_DEFAULT);
+  return cause.empty() ? std::string() : " (HDF5: " + cause + ")";
+}
+
+[[noreturn]] void fail(const fs::path& file, const std::string& what) {
+  throw RuntimeError(fmt::format("{}: {}{}", file.string(), what, hdf5_cause()));
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string r;
+  r.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': r += "&amp;"; break;
+      case '<': r += "&lt;"; break;
+      case '>': r += "&gt;"; break;
+      case '"': r += "&quot;"; break;
+      case '\'': r += "&apos;"; break;
+      default: r += c;
+    }
+  }
+  return r;
+}
+
+/// Shortest decimal that round-trips the double.
+std::string num(double v) { return fmt::format("{}", v); }
+
+}  // namespace
+
+struct FieldSeriesWriter::Impl {
+  struct Step {
+    std::string group;  // "step_000000"
+    double time;
+    std::vector<std::string> fields;
+  };
+
+  fs::path dir;
+  std::string base;
+  diffusion::Grid grid;
+  fs::path h5_path;
+  fs::path xmf_path;
+  H5Id file{H5I_INVALID_HID, H5Fclose};
+  std::vector<Step> steps;
+
+  /// HDF5 dataset dims, slowest first: {Nz,Ny,Nx}, {Ny,Nx} or {Nx}.
+  std::vector<hsize_t> dims() const {
+    std::vector<hsize_t> d;
+    for (int a = grid.dim - 1; a >= 0; --a) d.push_back(static_cast<hsize_t>(grid.cells[a]));
+    return d;
+  }
+  std::string xmf() const;
+};
+
+std::string FieldSeriesWriter::Impl::xmf() const {
+  // Mesh description, slowest axis first. A 1D grid is a 2DCoRectMesh with one row (Ny = 1).
+  std::string topo_type, geo_type, mesh_dims, origin, spacing, data_dims;
+  const auto& c = grid.cells;
+  const auto& lo = grid.lo;
+  const auto& h = grid.spacing;
+  if (grid.dim == 3) {
+    topo_type = "3DCoRectMesh";
+    geo_type = "ORIGIN_DXDYDZ";
+    mesh_dims = fmt::format("{} {} {}", c[2], c[1], c[0]);
+    origin = fmt::format("{} {} {}", num(lo[2]), num(lo[1]), num(lo[0]));
+    spacing = fmt::format("{} {} {}", num(h[2]), num(h[1]), num(h[0]));
+    data_dims = mesh_dims;
+  } else {
+    topo_type = "2DCoRectMesh";
+    geo_type = "ORIGIN_DXDY";
+    mesh_dims = fmt::format("{} {}", grid.dim == 2 ? c[1] : 1, c[0]);
+    origin = fmt::format("{} {}", grid.dim == 2 ? num(lo[1]) : "0", num(lo[0]));
+    spacing = fmt::format("{} {}", grid.dim == 2 ? num(h[1]) : "1", num(h[0]));
+    data_dims = grid.dim == 2 ? mesh_dims : fmt::format("{}", c[0]);
+  }
+  const int ndim = grid.dim == 3 ? 3 : 2;
+  const std::string h5_ref = xml_escape(h5_path.filename().string());
+
+  std::string s;
+  s += "<?xml version=\"1.0\" ?>\n";
+  s += "<Xdmf Version=\"2.0\">\n";
+  s += "  <Domain>\n";
+  s += fmt::format("    <Grid Name=\"{}\" GridType=\"Collection\" CollectionType=\"Temporal\">\n", xml_escape(base));
+  for (const Step& st : steps) {
+    s += fmt::format("      <Grid Name=\"{}\" GridType=\"Uniform\">\n", st.group);
+    s += fmt::format("        <Time Value=\"{}\"/>\n", num(st.time));
+    s += fmt::format("        <Topology TopologyType=\"{}\" Dimensions=\"{}\"/>\n", topo_type, mesh_dims);
+    s += fmt::format("        <Geometry GeometryType=\"{}\">\n", geo_type);
+    s += fmt::format("          <DataItem Name=\"Origin\" Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
+                     "Format=\"XML\">{}</DataItem>\n", ndim, origin);
+    s += fmt::format("          <DataItem Name=\"Spacing\" Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
+                     "Format=\"XML\">{}</DataItem>\n", ndim, spacing);
+    s += "        </Geometry>\n";
+    for (const std::string& f : st.fields) {
+      s += fmt::format("        <Attribute Name=\"{}\" AttributeType=\"Scalar\" Center=\"Node\">\n", xml_escape(f));
+      s += fmt::format("          <DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
+                       "Format=\"HDF\">{}:/{}/{}</DataItem>\n", data_dims, h5_ref, st.group, xml_escape(f));
+      s += "        </Attribute>\n";
+    }
+    s += "      </Grid>\n";
+  }
+  s += "    </Grid>\n";
+  s += "  </Domain>\n";
+  s += "</Xdmf>\n";
+  return s;
+}
+
+FieldSeriesWriter::FieldSeriesWriter(fs::path dir, std::string base, const diffusion::Grid& grid)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.dir = std::move(dir);
+  m.base = std::move(base);
+  m.grid = grid;
+  m.h5_path = m.dir / (m.base + ".h5");
+  m.xmf_path = m.dir / (m.base + ".xmf");
+  if (m.base.empty() || m.base.find('/') != std::string::npos)
+    throw RuntimeError(fmt::format("field series in {}: invalid base name '{}'", m.dir.string(), m.base));
+  if (grid.dim < 1 || grid.dim > 3)
+    throw RuntimeError(fmt::format("{}: field series needs a 1D, 2D or 3D grid, got dim = {}", m.h5_path.string(),
+                                   grid.dim));
+  for (int a = 0; a < grid.dim; ++a)
+    if (grid.cells[a] < 1)
+      throw RuntimeError(fmt::format("{}: grid axis {} has {} cells", m.h5_path.string(), a, grid.cells[a]));
+
+  std::error_code ec;
+  fs::create_directories(m.dir, ec);
+  if (ec) throw RuntimeError(fmt::format("cannot create directory {}: {}", m.dir.string(), ec.message()));
+  // A stale index from an earlier run would point into the file truncated below.
+  fs::remove(m.xmf_path, ec);
+  if (ec) throw RuntimeError(fmt::format("cannot remove stale {}: {}", m.xmf_path.string(), ec.message()));
+
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  m.file = H5Id(H5Fcreate(m.h5_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  if (!m.file.valid()) fail(m.h5_path, "cannot create HDF5 file");
+}
+
+FieldSeriesWriter::~FieldSeriesWriter() = default;
+
+int FieldSeriesWriter::count() const { return static_cast<int>(impl_->steps.size()); }
+
+void FieldSeriesWriter::write(double time, const std::vector<FieldView>& fields) {
+  Impl& m = *impl_;
+  const fs::path& f = m.h5_path;
+  const auto& c = m.grid.cells;
+
+  // Validate everything before touching the file.
+  std::set<std::string> seen;
+  for (const FieldView& v : fields) {
+    if (v.name.empty() || v.name.find('/') != std::string::npos || v.name == ".")
+      fail(f, fmt::format("invalid field name '{}'", v.name));
+    if (!seen.insert(v.name).second) fail(f, fmt::format("field '{}' given twice in one output", v.name));
+    if (!v.data) fail(f, fmt::format("field '{}' has no data", v.name));
+    if (v.row < c[0]) fail(f, fmt::format("field '{}': row length {} is shorter than N_x = {}", v.name, v.row, c[0]));
+  }
+
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  Impl::Step step{fmt::format("step_{:06d}", m.steps.size()), time, {}};
+  H5Id group(H5Gcreate2(m.file.get(), step.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  if (!group.valid()) fail(f, fmt::format("cannot create group /{}", step.group));
+  try {
+    {
+      H5Id space(H5Screate(H5S_SCALAR), H5Sclose);
+      H5Id attr(H5Acreate2(group.get(), "time", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+      if (!attr.valid() || H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, &time) < 0)
+        fail(f, fmt::format("cannot write attribute /{}/time", step.group));
+    }
+    const std::vector<hsize_t> dims = m.dims();
+    H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+    std::vector<double> packed;
+    const std::int64_t rows = c[1] * c[2];
+    for (const FieldView& v : fields) {
+      const double* src = v.data;
+      if (v.row != c[0]) {  // pack padded rows
+        packed.resize(static_cast<std::size_t>(m.grid.nodes()));
+        for (std::int64_t r = 0; r < rows; ++r)
+          std::copy_n(v.data + r * v.row, c[0], packed.data() + r * c[0]);
+        src = packed.data();
+      }
+      H5Id ds(H5Dcreate2(group.get(), v.name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
+                         H5P_DEFAULT),
+              H5Dclose);
+      if (!ds.valid() || H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, src) < 0)
+        fail(f, fmt::format("cannot write dataset /{}/{}", step.group, v.name));
+      step.fields.push_back(v.name);
+    }
+    group.reset();
+    if (H5Fflush(m.file.get(), H5F_SCOPE_LOCAL) < 0) fail(f, "cannot flush");
+  } catch (...) {
+    group.reset();
+    H5Ldelete(m.file.get(), step.group.c_str(), H5P_DEFAULT);  // best effort: the name can be reused
+    H5Eclear2(H5E_DEFAULT);
+    throw;
+  }
+  // The group is written and flushed: count it even if the index write below fails, so the next
+  // successful write lists it.
+  m.steps.push_back(std::move(step));
+  write_file_atomic(m.xmf_path, m.xmf());
+}
+
+}  // namespace horizon::io
