@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "horizon/bar/bar_problem.hpp"
+#include "horizon/diffusion/diffusion_problem.hpp"
 
 namespace horizon {
 
@@ -11,6 +12,7 @@ const std::vector<ProblemInfo>& problem_registry() {
   static const std::vector<ProblemInfo> registry = {
       {"bar", "1D static peridynamic bar with local boundary conditions (Prudhomme & Diehl 2020)",
        make_bar_problem},
+      {"diffusion", "FCBM peridynamic transient diffusion in 1D/2D/3D (Jafarzadeh et al. 2021)", make_diffusion_problem},
   };
   return registry;
 }
@@ -33,6 +35,9 @@ std::vector<std::pair<std::string, std::vector<std::string>>> capabilities() {
   for (const auto& p : problem_registry()) problems.push_back(p.name);
   caps.emplace_back("problems", problems);
   caps.emplace_back("bar methods", bar_methods());
+  caps.emplace_back("diffusion kernels", diffusion_kernels());
+  caps.emplace_back("diffusion operators", diffusion_operators());
+  caps.emplace_back("diffusion integrators", diffusion_integrators());
   return caps;
 }
 

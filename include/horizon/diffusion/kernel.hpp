@@ -1,0 +1,50 @@
+// Peridynamic diffusion kernels mu(|xi|) with horizon delta, their samples on the periodic grid, beta^N and the discrete symbol.
+#pragma once
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "horizon/core/expression.hpp"
+#include "horizon/diffusion/grid.hpp"
+
+namespace horizon::diffusion {
+
+enum class KernelType { conic, constant, inverse_square, expression };
+
+/// A radial kernel mu(r), r = |xi| (units 1/length^(dim+2) for a PD Laplacian). mu = 0 for r > delta.
+/// - conic:          c (1 - r/delta)            (eq. 48 with c = 12/delta^3 in 1D; eq. 58 with c = 0.2)
+/// - constant:       c
+/// - inverse_square: 9 / (2 pi delta^3 r^2)     (eq. 64, 3D), times c (default 1)
+/// - expression:     a user expression in r and delta
+/// Singular kernels (inverse_square, and an expression that is not finite at r = 0) take mu(0) = 0 (Section 3).
+class Kernel {
+ public:
+  Kernel(KernelType type, double delta, double c = 1.0, std::optional<Expression> expr = std::nullopt);
+  double operator()(double r) const;
+  double delta() const { return delta_; }
+  KernelType type() const { return type_; }
+
+ private:
+  KernelType type_;
+  double delta_;
+  double c_;
+  std::optional<Expression> expr_;
+};
+
+/// Minimum-image displacement of node index i from node 0 along axis a: i*dx for i <= N/2, (i-N)*dx otherwise.
+double periodic_offset(const Grid& g, int a, std::int64_t i);
+
+/// mu sampled at the periodic displacement of every node from node 0, in the padded layout
+/// (padded_size() doubles, padding zero). This is mu^N of eq. 27 shifted to the FFT origin (App. C's mu^s).
+std::vector<double> sample_kernel(const Grid& g, const Kernel& k);
+
+/// beta^N of eq. 31: sum over all nodes of mu(x_i) * Delta V (the same one-point quadrature as the convolution).
+double discrete_beta(const Grid& g, const Kernel& k);
+
+/// The discrete kernel symbol mu_hat_k = Delta V * DFT(mu^N)_k (real, as mu is even), one value per r2c
+/// coefficient ((N_x/2+1) N_y N_z, FFTW's r2c order). Units of beta. Eigenvalues of the discrete periodic
+/// operator are nu (mu_hat_k - beta^N).
+std::vector<double> kernel_symbol(const Grid& g, const Kernel& k);
+
+}  // namespace horizon::diffusion

@@ -1,0 +1,60 @@
+// Time integration of the masked system (eqs. 40-45 EC, B.2-B.3 VP): forward Euler and classical RK4, and stability limits.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "horizon/diffusion/constraints.hpp"
+#include "horizon/diffusion/domain.hpp"
+#include "horizon/diffusion/fft.hpp"
+#include "horizon/diffusion/kernel.hpp"
+#include "horizon/diffusion/node_function.hpp"
+#include "horizon/diffusion/operator.hpp"
+
+namespace horizon::diffusion {
+
+enum class Integrator { euler, rk4 };
+enum class ConstraintMethod { ec, vp };
+
+/// Stability constant c of the integrator on the negative real axis: Euler 2, RK4 2.785.
+double stability_constant(Integrator i);
+
+/// Spectral radius bound (1/time) of the linear part: nu * F * (beta^N - min_k mu_hat_k) (+ 1/epsilon for VP),
+/// with mu_hat the discrete symbol (kernel_symbol) and F = 1 for the linear operator (max |f| max |h| for eq. 12).
+/// The largest stable dt is stability_constant / rate; eq. 46 (dt <= 1/(nu beta)) is a sufficient bound.
+double stiffness_rate(const Grid& g, const Kernel& k, double nu, double nonlinear_factor, ConstraintMethod m,
+                      double penalty);
+
+/// Advances the nodal field u (padded layout, all nodes) by one step dt from t_n = n dt.
+class Stepper {
+ public:
+  virtual ~Stepper() = default;
+  /// Puts u (Omega values set) into the constrained initial state: Gamma from the constraints at t0, Lambda = 0.
+  virtual void initialize(double* u, double t0) = 0;
+  virtual void step(double* u, std::int64_t n) = 0;
+  /// Continues from a saved state u (already constrained): no constraint is re-applied.
+  virtual void resume(double* u) = 0;
+};
+
+struct StepperConfig {
+  Integrator integrator = Integrator::euler;
+  ConstraintMethod method = ConstraintMethod::ec;
+  double dt = 0;
+  double penalty = 0;  ///< VP epsilon
+  int threads = 0;
+};
+
+/// Generic stepper over any Operator. EC (eq. 45): Omega updated, then Gamma rebuilt from the NEW Omega
+/// values at t + dt (RK4: constraints applied to every stage at its time). VP (eq. B.3): all nodes evolve,
+/// penalised toward w, w built from the current Omega values.
+std::unique_ptr<Stepper> make_stepper(const Grid& g, Operator& op, const Domain& d, Constraints& c,
+                                      const NodeFunction* source, const StepperConfig& cfg);
+
+/// The fast path for the linear operator with EC and forward Euler: one r2c, a real pre-scaled symbol
+/// (nu dt dV mu_hat / N), one c2r, then ONE fused pass over the nodes (update, mask, next FFT input),
+/// then the O(|Gamma|) constraint pass.
+std::unique_ptr<Stepper> make_fused_euler_ec(const Grid& g, const Kernel& k, double nu, const Domain& d,
+                                             Constraints& c, const NodeFunction* source, double dt, int threads,
+                                             Planner planner);
+
+}  // namespace horizon::diffusion

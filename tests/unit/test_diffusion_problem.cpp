@@ -1,0 +1,156 @@
+// Unit tests of the diffusion deck: one test per bad-input case, fictitious-node linear fixed points, restart bit-for-bit.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "horizon/core/deck.hpp"
+#include "horizon/core/errors.hpp"
+#include "horizon/core/output.hpp"
+#include "horizon/core/problem.hpp"
+#include "horizon/io/checkpoint.hpp"
+
+namespace {
+
+std::string deck_1d(const std::string& extra_boundary = "", const std::string& cells = "[96]",
+                    const std::string& dt = "1.0e-2", const std::string& horizon = "0.2") {
+  return R"(problem: diffusion
+diffusivity: 0.2
+horizon: )" + horizon + R"(
+kernel: {type: conic, c: 12/delta^3}
+domain:
+  omega: {lo: [-1], hi: [1]}
+boundary:
+)" + (extra_boundary.empty() ? "  x-: {type: dirichlet, value: -1}\n  x+: {type: dirichlet, value: 1}\n" : extra_boundary) +
+         R"(discretization: {cells: )" + cells + R"(}
+time: {dt: )" + dt + R"(, t_final: 0.5}
+initial: x + sin(pi*x)
+output: {dir: /tmp/hz/unused}
+)";
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    (void)horizon::make_problem(horizon::Deck::from_string(text));
+  } catch (const horizon::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+nlohmann::json run_deck(const std::string& text, const std::string& dir, horizon::RunOptions opt = {}) {
+  auto deck = horizon::Deck::from_string(text, "<deck>", {"output.dir=" + dir});
+  auto p = horizon::make_problem(deck);
+  std::filesystem::remove_all(dir);
+  horizon::OutputDir out(p->output_dir(), true);
+  opt.quiet = true;
+  return p->run(out, opt);
+}
+
+}  // namespace
+
+TEST(DiffusionDeck, ValidDeckParses) { EXPECT_EQ(error_of(deck_1d()), ""); }
+
+TEST(DiffusionDeck, CellsBelowTwo) {
+  std::string e = error_of(deck_1d("", "[1]"));
+  EXPECT_NE(e.find("discretization.cells"), std::string::npos) << e;
+}
+
+TEST(DiffusionDeck, HorizonNotResolved) {
+  std::string e = error_of(deck_1d("", "[8]"));  // spacing 2.4/8 = 0.3 > delta = 0.2
+  EXPECT_NE(e.find("horizon"), std::string::npos) << e;
+  EXPECT_NE(e.find("not resolved"), std::string::npos) << e;
+}
+
+TEST(DiffusionDeck, HorizonWiderThanBox) {
+  std::string d = deck_1d();
+  d.replace(d.find("  omega: {lo: [-1], hi: [1]}"), 28, "  omega: {lo: [-1], hi: [1]}\n  box: {lo: [-1.1], hi: [1.1]}");
+  std::string e = error_of(d);
+  EXPECT_NE(e.find("horizon"), std::string::npos) << e;
+  EXPECT_NE(e.find("wider than the box"), std::string::npos) << e;
+}
+
+TEST(DiffusionDeck, DtAboveLimitUnlessForced) {
+  std::string e = error_of(deck_1d("", "[96]", "0.04"));  // limit 2/(nu beta) ~ 0.033
+  EXPECT_NE(e.find("time.dt"), std::string::npos) << e;
+  EXPECT_NE(e.find("stability limit"), std::string::npos) << e;
+  std::string forced = deck_1d("", "[96]", "0.04");
+  forced.replace(forced.find("t_final: 0.5}"), 13, "t_final: 0.5, force_dt: true}");
+  EXPECT_EQ(error_of(forced), "");
+}
+
+TEST(DiffusionDeck, BoundaryOnMissingFace) {
+  std::string e = error_of(deck_1d("  x-: {type: dirichlet, value: -1}\n  x+: {type: dirichlet, value: 1}\n"
+                                   "  y+: {type: neumann, value: 0}\n"));
+  EXPECT_NE(e.find("boundary.y+"), std::string::npos) << e;
+}
+
+TEST(DiffusionDeck, MissingFaceCondition) {
+  std::string e = error_of(deck_1d("  x-: {type: dirichlet, value: -1}\n"));
+  EXPECT_NE(e.find("boundary.x+"), std::string::npos) << e;
+}
+
+TEST(DiffusionDeck, ExpressionThatDoesNotParse) {
+  std::string d = deck_1d();
+  d.replace(d.find("initial: x + sin(pi*x)"), 22, "initial: x + sin(pi*x");
+  std::string e = error_of(d);
+  EXPECT_NE(e.find("initial"), std::string::npos) << e;
+  EXPECT_NE(e.find("does not parse"), std::string::npos) << e;
+  std::string e2 = error_of(deck_1d("  x-: {type: dirichlet, value: -1 + q}\n  x+: {type: dirichlet, value: 1}\n"));
+  EXPECT_NE(e2.find("boundary.x-.value"), std::string::npos) << e2;
+}
+
+TEST(DiffusionDeck, UnknownKeyIsAnError) {
+  std::string d = deck_1d() + "colour: blue\n";
+  EXPECT_NE(error_of(d).find("colour"), std::string::npos);
+}
+
+// A steady linear profile is an exact fixed point of FCBM-EC with fictitious nodes (A.2, A.4 with the corrected sign).
+TEST(DiffusionFictitious, DirichletLinearProfileIsFixedPoint) {
+  for (const char* mirror : {"interpolate", "nearest"}) {
+    std::string d = deck_1d(std::string("  mirror: ") + mirror +
+                            "\n  x-: {type: dirichlet, value: -0.5}\n  x+: {type: dirichlet, value: 1.5}\n");
+    d.replace(d.find("initial: x + sin(pi*x)"), 22, "initial: 0.5 + x\nexact: 0.5 + x");
+    auto s = run_deck(d, "/tmp/hz/fix_d");
+    EXPECT_LT(s["max_relative_error"].get<double>(), 1e-13) << mirror;
+  }
+}
+
+TEST(DiffusionFictitious, NeumannLinearProfileIsFixedPoint) {
+  for (const char* mirror : {"interpolate", "nearest"}) {
+    // u = 2 + 3x: q = grad u . n = -3 on x- (n = -1), +3 on x+.
+    std::string d = deck_1d(std::string("  mirror: ") + mirror +
+                            "\n  x-: {type: neumann, value: -3}\n  x+: {type: dirichlet, value: 5}\n");
+    d.replace(d.find("initial: x + sin(pi*x)"), 22, "initial: 2 + 3*x\nexact: 2 + 3*x");
+    auto s = run_deck(d, "/tmp/hz/fix_n");
+    EXPECT_LT(s["max_relative_error"].get<double>(), 1e-13) << mirror;
+  }
+}
+
+TEST(DiffusionFictitious, WrongNeumannSignIsNotAFixedPoint) {
+  // The sign printed in A.4 (-2 q d) corresponds to q of the opposite sign here: the profile must drift.
+  std::string d = deck_1d("  x-: {type: neumann, value: 3}\n  x+: {type: dirichlet, value: 5}\n");
+  d.replace(d.find("initial: x + sin(pi*x)"), 22, "initial: 2 + 3*x\nexact: 2 + 3*x");
+  auto s = run_deck(d, "/tmp/hz/fix_w");
+  EXPECT_GT(s["max_relative_error"].get<double>(), 1e-3);
+}
+
+TEST(DiffusionRestart, BitForBit) {
+  for (const char* variant : {"euler_ec", "rk4_vp"}) {
+    std::string d = deck_1d() + "source: sin(pi*x)*exp(-t)\nprobes: [[0.3]]\n";
+    d.replace(d.find("output: {dir: /tmp/hz/unused}"), 29, "output: {dir: /tmp/hz/unused, checkpoint_every: 20}");
+    if (std::string(variant) == "rk4_vp")
+      d.replace(d.find("time: {dt: 1.0e-2,"), 18, "constraint: {method: vp, penalty: 0.05}\ntime: {integrator: rk4, dt: 1.0e-2,");
+    auto full = run_deck(d, "/tmp/hz/full");
+    ASSERT_EQ(full["steps"].get<long long>(), 50);
+    horizon::RunOptions opt;
+    opt.restart = std::filesystem::path("/tmp/hz/full/checkpoint_000020.h5");
+    auto part = run_deck(d, "/tmp/hz/part", opt);
+    EXPECT_EQ(part["restarted_from_step"].get<long long>(), 20);
+    auto a = horizon::io::read_checkpoint("/tmp/hz/full/checkpoint_000050.h5").arrays["u"];
+    auto b = horizon::io::read_checkpoint("/tmp/hz/part/checkpoint_000050.h5").arrays["u"];
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << variant << " node " << i;
+    EXPECT_EQ(full["probes"][0]["u"].get<double>(), part["probes"][0]["u"].get<double>());
+  }
+}
