@@ -16,6 +16,7 @@ option(HORIZON_BUILD_BENCH "Build the benchmarks" OFF)
 option(HORIZON_ENABLE_MPI "Build the MPI (FFTW-MPI) backend" OFF)
 option(HORIZON_ENABLE_CUDA "Build the CUDA (cuFFT) backend" OFF)
 option(HORIZON_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(HORIZON_BUILD_FUZZ "Build the libFuzzer deck target (needs clang++; see the fuzz preset)" OFF)
 
 include(cmake/Dependencies.cmake)
 
@@ -34,6 +35,9 @@ endif()
 
 # The library: one concept per file under src/<area>/, public headers under include/horizon/.
 file(GLOB_RECURSE HORIZON_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+if(NOT HORIZON_ENABLE_MPI)  # src/mpi/: the MPI backend, compiled only with HORIZON_ENABLE_MPI
+  list(FILTER HORIZON_SOURCES EXCLUDE REGEX "/src/mpi/")
+endif()
 add_library(horizon_lib ${HORIZON_SOURCES})
 add_library(horizon::horizon ALIAS horizon_lib)
 set_target_properties(horizon_lib PROPERTIES OUTPUT_NAME horizon POSITION_INDEPENDENT_CODE ON)
@@ -41,6 +45,9 @@ target_include_directories(horizon_lib PUBLIC ${PROJECT_SOURCE_DIR}/include PRIV
 target_compile_options(horizon_lib PRIVATE ${HORIZON_WARNINGS})
 target_link_libraries(horizon_lib PUBLIC horizon_deps)
 configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/horizon_version.hpp @ONLY)
+if(HORIZON_ENABLE_CUDA)
+  include(cmake/Cuda.cmake)  # src/cuda/*.cu into horizon_lib; the default build never needs CUDA
+endif()
 
 add_executable(horizon apps/horizon/main.cpp)
 target_compile_options(horizon PRIVATE ${HORIZON_WARNINGS})

@@ -13,8 +13,10 @@ DEB_PACKAGES := cmake g++ make pkg-config git \
   libfftw3-dev libhdf5-dev liblapack-dev libgtest-dev libgmock-dev libbenchmark-dev \
   python3 python3-matplotlib python3-numpy
 DEB_PACKAGES_MPI := libopenmpi-dev openmpi-bin libfftw3-mpi-dev libhdf5-openmpi-dev
+# The libFuzzer build (`fuzz` preset): clang, its sanitizer/fuzzer runtimes, and the OpenMP runtime clang links.
+DEB_PACKAGES_FUZZ := clang libclang-rt-14-dev libomp-dev
 
-.PHONY: all deps deps-mpi build demo test test-all bench clean
+.PHONY: all deps deps-mpi deps-fuzz build demo test test-all bench clean
 
 all: build
 
@@ -33,6 +35,9 @@ deps:
 
 deps-mpi:
 	@$(MAKE) --no-print-directory deps DEB_PACKAGES="$(DEB_PACKAGES_MPI)"
+
+deps-fuzz:
+	@$(MAKE) --no-print-directory deps DEB_PACKAGES="$(DEB_PACKAGES_FUZZ)"
 
 build: deps
 	cmake --preset $(PRESET) >/dev/null
@@ -55,10 +60,33 @@ test: build
 test-all: build
 	OMP_WAIT_POLICY=passive ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)
 
+# Micro (Google Benchmark) and macro (`horizon bench`, the 3D cube run) benchmarks; about 5-8 minutes on an idle
+# 2-core machine. Everything lands in $(BENCH_OUT)/, and $(BENCH_OUT)/benchmarks.md is ready to paste into
+# docs/benchmarks.md. FULL=1 also runs the cube to t = 1 (18,182 steps) in double and float.
+BENCH_OUT ?= out/bench
 bench: deps
 	cmake --preset $(PRESET) -DHORIZON_BUILD_BENCH=ON >/dev/null
 	cmake --build $(BUILD_DIR) -j$(JOBS)
-	@if [ -x $(BUILD_DIR)/bench/horizon_bench ]; then $(BUILD_DIR)/bench/horizon_bench; fi
+	@mkdir -p $(BENCH_OUT)
+	@if [ -x $(BUILD_DIR)/bench/horizon_bench ]; then OMP_WAIT_POLICY=passive $(BUILD_DIR)/bench/horizon_bench \
+	  --benchmark_min_time=0.2 --benchmark_out=$(BENCH_OUT)/micro.json --benchmark_out_format=json; fi
+	for p in double float; do for t in 1 2; do \
+	  $(HORIZON) bench step --dim 3 --cells 128 --threads $$t --precision $$p --json $(BENCH_OUT)/step_128_$${p}_t$$t.json >/dev/null || exit 1; \
+	done; done
+	$(HORIZON) bench direct --dim 3 --cells 64 --threads 2 --repeats 3 --json $(BENCH_OUT)/direct_064.json >/dev/null
+	$(HORIZON) bench direct --dim 3 --cells 128 --threads 2 --repeats 3 --json $(BENCH_OUT)/direct_128.json >/dev/null
+	$(HORIZON) bench scaling --dim 1 --threads 1 --repeats 3 --csv $(BENCH_OUT)/scaling_1d.csv --json $(BENCH_OUT)/scaling_1d.json >/dev/null
+	-$(PYTHON) tools/plot_scaling.py $(BENCH_OUT)/scaling_1d.csv $(BENCH_OUT)/scaling_1d.png
+	for p in double float; do \
+	  /usr/bin/time -v -o $(BENCH_OUT)/cube_128_$${p}_t0.1.time $(HORIZON) run examples/diffusion-3d-cube-cutout/deck.yaml \
+	    'discretization.cells=[128,128,128]' time.dt=5.5e-5 time.t_final=0.1 output.every=0 output.fields=false precision=$$p \
+	    --out $(BENCH_OUT)/cube_128_$${p}_t0.1 --force --quiet || exit 1; \
+	  if [ "$(FULL)" = 1 ]; then /usr/bin/time -v -o $(BENCH_OUT)/cube_128_$${p}_t1.time $(HORIZON) run \
+	    examples/diffusion-3d-cube-cutout/deck.yaml 'discretization.cells=[128,128,128]' time.dt=5.5e-5 time.t_final=1 \
+	    output.every=0 output.fields=false precision=$$p --out $(BENCH_OUT)/cube_128_$${p}_t1 --force --quiet || exit 1; fi; \
+	done
+	$(PYTHON) tools/bench_report.py $(BENCH_OUT) >/dev/null
+	@echo "bench: results in $(BENCH_OUT)/ (markdown: $(BENCH_OUT)/benchmarks.md)"
 
 clean:
 	rm -rf build out

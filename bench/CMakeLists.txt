@@ -1,4 +1,4 @@
-# Benchmarks (Google Benchmark micro-benchmarks); `make bench` builds and runs them.
+# Benchmarks (Google Benchmark micro-benchmarks of the operator pieces); `make bench` builds and runs them with the macro benchmarks.
 find_package(benchmark REQUIRED)
 file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(bench_srcs)

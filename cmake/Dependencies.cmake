@@ -10,7 +10,14 @@ find_package(Threads REQUIRED)
 find_package(LAPACK REQUIRED)
 pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3 fftw3f)
-pkg_check_modules(HDF5S REQUIRED IMPORTED_TARGET hdf5-serial)
+if(HORIZON_ENABLE_MPI)
+  # The MPI backend: OpenMPI, FFTW's MPI interface and parallel HDF5 (which replaces the serial library).
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  find_library(FFTW3_MPI_LIB fftw3_mpi REQUIRED)
+  pkg_check_modules(HDF5S REQUIRED IMPORTED_TARGET hdf5-openmpi)
+else()
+  pkg_check_modules(HDF5S REQUIRED IMPORTED_TARGET hdf5-serial)
+endif()
 find_library(FFTW3_THREADS_LIB fftw3_threads REQUIRED)
 find_library(FFTW3F_THREADS_LIB fftw3f_threads REQUIRED)
 
@@ -18,3 +25,8 @@ add_library(horizon_deps INTERFACE)
 target_link_libraries(horizon_deps INTERFACE
   yaml-cpp fmt::fmt Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX Threads::Threads LAPACK::LAPACK
   PkgConfig::MUPARSER PkgConfig::HDF5S ${FFTW3_THREADS_LIB} ${FFTW3F_THREADS_LIB} PkgConfig::FFTW3)
+if(HORIZON_ENABLE_MPI)
+  target_link_libraries(horizon_deps INTERFACE ${FFTW3_MPI_LIB} MPI::MPI_CXX)
+  # HORIZON_HAVE_MPI is the spelling backend.cpp tests; HORIZON_WITH_MPI guards the MPI code paths.
+  target_compile_definitions(horizon_deps INTERFACE HORIZON_WITH_MPI HORIZON_HAVE_MPI)
+endif()

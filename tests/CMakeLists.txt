@@ -31,3 +31,36 @@ foreach(script ${cli_scripts})
     COMMAND bash ${script} $<TARGET_FILE:horizon> ${CMAKE_CURRENT_BINARY_DIR}/cli-scratch/${name} ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${name} PROPERTIES LABELS "cli" ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endforeach()
+
+# libFuzzer deck target (label fuzz): clang only, see tests/fuzz/CMakeLists.txt and docs/reliability.md.
+if(HORIZON_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+# GPU tests (label gpu), CUDA builds only: one executable with its own main, which exits 77 (ctest: Skipped)
+# when no CUDA device is usable, so the CUDA build's ctest is green on a machine without a GPU.
+if(HORIZON_ENABLE_CUDA)
+  file(GLOB gpu_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*.cpp)
+  add_executable(horizon_gpu_tests ${gpu_srcs})
+  target_compile_options(horizon_gpu_tests PRIVATE ${HORIZON_WARNINGS})
+  target_compile_definitions(horizon_gpu_tests PRIVATE HORIZON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(horizon_gpu_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(horizon_gpu_tests PRIVATE horizon::horizon GTest::gtest)
+  add_test(NAME gpu.backend COMMAND horizon_gpu_tests)
+  set_tests_properties(gpu.backend PROPERTIES LABELS "gpu" SKIP_RETURN_CODE 77 TIMEOUT 900
+                       ENVIRONMENT "OMP_WAIT_POLICY=passive")
+endif()
+
+# MPI tests (label mpi), MPI builds only: tests/mpi/mpi_backend.sh runs the examples serially and on P = 1..4 ranks
+# (mpirun --oversubscribe --allow-run-as-root) and compares the HDF5 outputs with the h5_compare helper.
+if(HORIZON_ENABLE_MPI)
+  add_executable(horizon_h5_compare mpi/h5_compare.cpp)
+  target_compile_options(horizon_h5_compare PRIVATE ${HORIZON_WARNINGS})
+  target_link_libraries(horizon_h5_compare PRIVATE horizon_deps)
+  foreach(case 3d 3d-rk4 2d 2d-faces 2d-faces-vp restart)
+    add_test(NAME mpi.${case}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_backend.sh $<TARGET_FILE:horizon>
+              ${CMAKE_CURRENT_BINARY_DIR}/mpi-scratch/${case} ${PROJECT_SOURCE_DIR} $<TARGET_FILE:horizon_h5_compare> ${case})
+    set_tests_properties(mpi.${case} PROPERTIES LABELS "mpi" TIMEOUT 600 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  endforeach()
+endif()

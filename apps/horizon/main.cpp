@@ -3,13 +3,16 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 
 #include "horizon/core/deck.hpp"
 #include "horizon/core/errors.hpp"
 #include "horizon/core/output.hpp"
+#include "horizon/core/parallel.hpp"
 #include "horizon/core/problem.hpp"
 #include "horizon/core/version.hpp"
+#include "horizon/diffusion/benchmark.hpp"
 
 namespace {
 
@@ -33,7 +36,7 @@ int run_deck(const std::string& deck_file, std::vector<std::string> overrides, c
   summary["horizon_version"] = horizon::version();
   summary["deck"] = deck_file;
   dir.write_json("summary.json", summary);
-  if (!options.quiet) std::fprintf(stderr, "horizon: results in %s\n", dir.path().c_str());
+  if (!options.quiet && horizon::parallel::root()) std::fprintf(stderr, "horizon: results in %s\n", dir.path().c_str());
   int code = horizon::kExitOk;
   if (summary.contains("exit_code")) code = summary["exit_code"].get<int>();
   return code;
@@ -42,6 +45,7 @@ int run_deck(const std::string& deck_file, std::vector<std::string> overrides, c
 }  // namespace
 
 int main(int argc, char** argv) {
+  horizon::parallel::Session mpi(&argc, &argv);  // MPI_Init/Finalize in the MPI build, else nothing
   CLI::App app{"Horizon: peridynamic (nonlocal) models — bar boundary conditions and FCBM diffusion"};
   app.require_subcommand(0, 1);
   bool show_version = false;
@@ -70,6 +74,29 @@ int main(int argc, char** argv) {
 
   auto* list = app.add_subcommand("list", "print the problems, methods, kernels and backends compiled in");
 
+  // horizon bench step|direct|scaling: the logic is horizon::diffusion::bench_* (benchmark.hpp).
+  auto* bench = app.add_subcommand("bench", "FCBM performance benchmarks (JSON on stdout, a table on stderr)");
+  bench->require_subcommand(1);
+  horizon::diffusion::BenchOptions bopt;
+  std::string bprecision = "double", bplanner = "measure", bcsv, bjson;
+  auto* bstep = bench->add_subcommand("step", "fused FCBM step vs the raw FFTW r2c+c2r pair (step_over_fft)");
+  auto* bdirect = bench->add_subcommand("direct", "direct (meshfree) step vs FFT step at the same grid and horizon");
+  auto* bscaling = bench->add_subcommand("scaling", "sweep N at fixed delta (paper Fig. 7), CSV output");
+  for (auto* b : {bstep, bdirect, bscaling}) {
+    b->add_option("--dim", bopt.dim, "dimension (1, 2, 3)")->check(CLI::Range(1, 3));
+    b->add_option("--cells", bopt.cells, "cells per axis")->check(CLI::Range(4, 1 << 28));
+    b->add_option("--threads", bopt.threads, "threads (0: all cores)")->check(CLI::Range(0, 4096));
+    b->add_option("--precision", bprecision, "double or float")->check(CLI::IsMember({"double", "float"}));
+    b->add_option("--planner", bplanner, "FFTW planner")->check(CLI::IsMember({"estimate", "measure", "patient"}));
+    b->add_option("--repeats", bopt.repeats, "timed repeats (min and median reported)")->check(CLI::Range(1, 1000));
+    b->add_option("--min-repeat-seconds", bopt.min_repeat_seconds, "minimum duration of one repeat");
+    b->add_option("--json", bjson, "also write the JSON to this file");
+  }
+  bscaling->add_option("--csv", bcsv, "CSV output file");
+  bscaling->add_option("--min-cells", bopt.min_cells, "smallest N");
+  bscaling->add_option("--max-cells", bopt.max_cells, "largest N");
+  bscaling->add_option("--max-direct-seconds", bopt.max_direct_seconds, "measure the direct step while below this");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -91,6 +118,17 @@ int main(int argc, char** argv) {
         std::printf("%-20s %s\n", (what + ":").c_str(), fmt::format("{}", fmt::join(items, ", ")).c_str());
       return horizon::kExitOk;
     }
+    if (*bench) {
+      bopt.precision = bprecision == "float" ? horizon::diffusion::Precision::f32 : horizon::diffusion::Precision::f64;
+      bopt.planner = horizon::diffusion::parse_planner(bplanner);
+      nlohmann::json r = *bstep     ? horizon::diffusion::bench_step(bopt)
+                         : *bdirect ? horizon::diffusion::bench_direct(bopt)
+                                    : horizon::diffusion::bench_scaling(bopt, bcsv);
+      std::fprintf(stderr, "%s", horizon::diffusion::bench_table(r).c_str());
+      std::printf("%s\n", r.dump(2).c_str());
+      if (!bjson.empty()) std::ofstream(bjson) << r.dump(2) << "\n";
+      return horizon::kExitOk;
+    }
     if (*check) {
       horizon::Deck deck = horizon::Deck::load(deck_file, overrides);
       (void)horizon::make_problem(deck);
@@ -104,13 +142,19 @@ int main(int argc, char** argv) {
     std::cout << app.help();
     return horizon::kExitInput;
   } catch (const horizon::InputError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
+    // Every rank of an MPI job reads the same deck and fails the same way: rank 0 reports.
+    if (horizon::parallel::root()) std::fprintf(stderr, "%s\n", e.what());
     return horizon::kExitInput;
   } catch (const horizon::RuntimeError& e) {
+    if (horizon::parallel::size() > 1) {  // the other ranks may wait in a collective: end the job
+      std::fprintf(stderr, "horizon: error (rank %d): %s\n", horizon::parallel::rank(), e.what());
+      horizon::parallel::abort(horizon::kExitRuntime);
+    }
     std::fprintf(stderr, "horizon: error: %s\n", e.what());
     return horizon::kExitRuntime;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "horizon: internal error: %s\n", e.what());
+    if (horizon::parallel::size() > 1) horizon::parallel::abort(horizon::kExitRuntime);
     return horizon::kExitRuntime;
   }
 }

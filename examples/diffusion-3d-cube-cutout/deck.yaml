@@ -38,6 +38,10 @@ time:
   integrator: euler
 initial: 0
 probes: [[0, 0, 0.5], [0, 0, -0.5], [0.9, 0, 0], [0, 0, 0.15], [0, 0, -0.15]]
+# Fig. 12: the local finite-difference reference (u_t = nu lap u, all BCs incl. an insulated lateral cutout face) on a
+# 40^3 cell-centred grid; written as u_fd/difference fields and summary.json: reference.history (docs/diffusion.md).
+reference: {type: fd, cells: [40, 40, 40]}
 output:
   dir: out/diffusion-3d-cube-cutout
   every: 100
+  slices: true             # slice-xz/yz-NNNNNN.csv mid-plane cross-sections for tools/plot_diffusion.py (Fig. 11)

@@ -2,6 +2,7 @@
 #include "horizon/core/deck.hpp"
 
 #include <fmt/format.h>
+#include <yaml-cpp/depthguard.h>
 
 #include <algorithm>
 #include <cmath>
@@ -53,11 +54,38 @@ std::vector<std::string> split_path(const std::string& path) {
   return parts;
 }
 
+// Real decks nest a few levels; the limit bounds every recursive walk over the tree (ours and yaml-cpp's).
+constexpr int kMaxDepth = 64;
+// Aliases share nodes, so a small text can stand for a huge (or, with "&a [*a]", cyclic) tree.
+constexpr long kMaxVisits = 1000000;
+
 YAML::Node parse_yaml(const std::string& text, const std::string& name) {
   try {
     return YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {  // yaml-cpp's own guard (2000 levels); its message says "bad file"
+    throw InputError(fmt::format("{}:{}: YAML syntax error: nested more than {} levels deep", name,
+                                 e.mark.line + 1, kMaxDepth));
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}: YAML syntax error: {}", name, e.mark.line + 1, e.msg));
+  }
+}
+
+void check_depth(const YAML::Node& node, const std::string& name, int depth, long& visits) {
+  if (!node.IsMap() && !node.IsSequence()) return;
+  if (depth > kMaxDepth || ++visits > kMaxVisits) {
+    int line = node.Mark().line + 1;
+    throw InputError(fmt::format("{}:{}: {}", name, line > 0 ? std::to_string(line) : std::string("override"),
+                                 depth > kMaxDepth
+                                     ? fmt::format("nested more than {} levels deep (or an alias inside its own anchor)", kMaxDepth)
+                                     : fmt::format("more than {} maps and lists once aliases are expanded", kMaxVisits)));
+  }
+  for (const auto& it : node) {
+    if (node.IsMap()) {
+      check_depth(it.first, name, depth + 1, visits);
+      check_depth(it.second, name, depth + 1, visits);
+    } else {
+      check_depth(it, name, depth + 1, visits);
+    }
   }
 }
 
@@ -103,6 +131,21 @@ void apply_override(detail::DeckState& st, const std::string& text) {
   st.overridden.insert(path);
 }
 
+}  // namespace
+
+namespace {
+// The text of a map key. YAML keys may also be null ("? :", "~: 1"), lists or maps; deck keys are plain
+// names, so anything else fails, located at the key, as part of map `path`.
+std::string key_name(const std::shared_ptr<detail::DeckState>& st, const YAML::Node& key, const std::string& path) {
+  if (!key.IsScalar()) DeckNode(st, key, path).fail("expected a key name, got " + describe(key));
+  return key.Scalar();
+}
+
+// Defaults are written into the node, so it must be a map (or empty: "time:" becomes a map). Writing a key
+// into a scalar or a list would otherwise escape as YAML::BadSubscript (found by the fuzzer).
+void expect_map(const DeckNode& n) {
+  if (!n.is_map() && !n.yaml().IsNull()) n.fail("expected a map of settings, got " + describe(n.yaml()));
+}
 }  // namespace
 
 DeckNode::DeckNode(std::shared_ptr<detail::DeckState> state, YAML::Node node, std::string path)
@@ -154,7 +197,10 @@ std::optional<DeckNode> DeckNode::optional_child(const std::string& key) const {
 
 DeckNode DeckNode::section(const std::string& key) const {
   mark(key);
-  if (!has(key)) node_[key] = YAML::Node(YAML::NodeType::Map);
+  if (!has(key)) {
+    expect_map(*this);
+    node_[key] = YAML::Node(YAML::NodeType::Map);
+  }
   DeckNode s = sub(key);
   if (!s.is_map()) s.fail("expected a map of settings, got " + describe(s.yaml()));
   return s;
@@ -169,7 +215,7 @@ DeckNode DeckNode::at(std::size_t i) const {
 std::vector<std::string> DeckNode::keys() const {
   std::vector<std::string> out;
   if (node_.IsMap())
-    for (const auto& kv : node_) out.push_back(kv.first.as<std::string>());
+    for (const auto& kv : node_) out.push_back(key_name(state_, kv.first, path_));
   return out;
 }
 
@@ -199,6 +245,7 @@ double DeckNode::number(const std::string& key) const {
 double DeckNode::number(const std::string& key, double fallback) const {
   if (!has(key)) {
     mark(key);
+    expect_map(*this);
     node_[key] = fallback;
     return fallback;
   }
@@ -220,6 +267,7 @@ long long DeckNode::integer(const std::string& key) const {
 long long DeckNode::integer(const std::string& key, long long fallback) const {
   if (!has(key)) {
     mark(key);
+    expect_map(*this);
     node_[key] = fallback;
     return fallback;
   }
@@ -229,6 +277,7 @@ long long DeckNode::integer(const std::string& key, long long fallback) const {
 bool DeckNode::boolean(const std::string& key, bool fallback) const {
   mark(key);
   if (!has(key)) {
+    expect_map(*this);
     node_[key] = fallback;
     return fallback;
   }
@@ -251,6 +300,7 @@ std::string DeckNode::string(const std::string& key) const {
 std::string DeckNode::string(const std::string& key, const std::string& fallback) const {
   if (!has(key)) {
     mark(key);
+    expect_map(*this);
     node_[key] = fallback;
     return fallback;
   }
@@ -268,6 +318,7 @@ std::string DeckNode::choice(const std::string& key, const std::vector<std::stri
                              const std::string& fallback) const {
   if (!has(key)) {
     mark(key);
+    expect_map(*this);
     node_[key] = fallback;
     return fallback;
   }
@@ -314,6 +365,7 @@ std::string DeckNode::scalar_text(const std::string& key) const {
 std::string DeckNode::scalar_text(const std::string& key, const std::string& fallback) const {
   if (!has(key)) {
     mark(key);
+    expect_map(*this);
     node_[key] = fallback;
     return fallback;
   }
@@ -324,6 +376,7 @@ void DeckNode::mark_all_known() const { state_->known_subtree.insert(path_); }
 
 void DeckNode::set_resolved(const std::string& key, const YAML::Node& value) const {
   mark(key);
+  expect_map(*this);
   node_[key] = value;
 }
 
@@ -337,6 +390,8 @@ Deck Deck::from_string(const std::string& text, const std::string& name,
     throw InputError(fmt::format("{}:1: (top level): expected a map of deck keys, got {}", name,
                                  describe(st->root)));
   for (const auto& o : overrides) apply_override(*st, o);
+  long visits = 0;
+  check_depth(st->root, name, 0, visits);
   return Deck(st);
 }
 
@@ -358,7 +413,7 @@ void walk_unused(const std::shared_ptr<detail::DeckState>& st, const YAML::Node&
   if (st->known_subtree.count(path)) return;
   if (node.IsMap()) {
     for (const auto& kv : node) {
-      std::string key = kv.first.as<std::string>();
+      std::string key = key_name(st, kv.first, path);
       std::string p = join(path, key);
       if (!st->known.count(p) && !st->known_subtree.count(p)) {
         // Suggest the closest key that is valid at this level.

@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "horizon/core/errors.hpp"
+#include "horizon/core/parallel.hpp"
 
 namespace horizon {
 namespace fs = std::filesystem;
@@ -30,6 +31,19 @@ void write_file_atomic(const fs::path& path, const std::string& content) {
 }
 
 OutputDir::OutputDir(fs::path dir, bool force) : dir_(std::move(dir)) {
+  // In an MPI job only rank 0 creates and locks the directory (and writes files); the others learn the outcome.
+  std::string error;
+  if (parallel::root()) {
+    try {
+      acquire(force);
+    } catch (const RuntimeError& e) {
+      error = e.what();
+    }
+  }
+  parallel::agree_on_root_status(error);
+}
+
+void OutputDir::acquire(bool force) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) throw RuntimeError(fmt::format("cannot create output directory {}: {}", dir_.string(), ec.message()));
@@ -65,6 +79,7 @@ OutputDir::~OutputDir() {
 }
 
 void OutputDir::write(const std::string& name, const std::string& content) const {
+  if (!parallel::root()) return;
   write_file_atomic(dir_ / name, content);
 }
 

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "horizon/bar/bar_problem.hpp"
+#include "horizon/diffusion/backend.hpp"
 #include "horizon/diffusion/diffusion_problem.hpp"
 
 namespace horizon {
@@ -38,6 +39,7 @@ std::vector<std::pair<std::string, std::vector<std::string>>> capabilities() {
   caps.emplace_back("diffusion kernels", diffusion_kernels());
   caps.emplace_back("diffusion operators", diffusion_operators());
   caps.emplace_back("diffusion integrators", diffusion_integrators());
+  caps.emplace_back("backends", compiled_backends());
   return caps;
 }
 

@@ -31,6 +31,10 @@ struct Builder {
   std::vector<D> data;
 
   void add_node(const std::array<std::int64_t, 3>& idx, double w) {
+    for (int a = 0; a < 3; ++a)  // a slab grid (MPI backend) is cut along its slowest axis
+      if (idx[a] < 0 || idx[a] >= g.cells[a])
+        throw RuntimeError(fmt::format("fictitious node: the mirror point (node index {} on axis {}) lies outside "
+                                       "the grid", idx[a], a));
     std::int64_t n = g.padded_index(idx[0], idx[1], idx[2]);
     if (d.kind[std::size_t(n)] != NodeKind::omega)
       throw RuntimeError(fmt::format("fictitious node: the mirror point falls on node ({}, {}, {}) outside Omega "
@@ -53,10 +57,11 @@ struct Builder {
     const Face& f = *faces[k];
     const int a = f.axis, s = f.sign;
     const double b = f.position, h = g.spacing[a], lo = g.lo[a];
+    const std::int64_t first = g.first[a];  // node indices below are the grid's own (first != 0 on an MPI slab)
     const double xg = p[a];
     const double dist = s * (xg - b);  // > 0: the node is outside this face
     const double xm = b - s * dist;    // the mirror point x_b - d n
-    std::int64_t k0 = s > 0 ? std::int64_t(std::floor((b - lo) / h + 1e-9)) : std::int64_t(std::ceil((b - lo) / h - 1e-9));
+    std::int64_t k0 = (s > 0 ? std::int64_t(std::floor((b - lo) / h + 1e-9)) : std::int64_t(std::ceil((b - lo) / h - 1e-9))) - first;
     const double xk0 = g.coord(a, k0);
     const double s0 = s * (b - xk0);  // >= 0, distance from the first interior node to the face
     std::array<double, 3> pb = p;
@@ -81,7 +86,7 @@ struct Builder {
       }
     };
     if (mirror == Mirror::nearest) {
-      std::int64_t q = std::llround((xm - lo) / h);
+      std::int64_t q = std::llround((xm - lo) / h) - first;
       if (s * (g.coord(a, q) - b) > 1e-9 * h) q = k0;
       node_term(q, 1.0);
       return;
@@ -92,7 +97,7 @@ struct Builder {
       node_term(k0, 1.0 - theta);
       return;
     }
-    const double q = (xm - lo) / h;
+    const double q = (xm - lo) / h - double(first);  // exact: an integer off a value of the same size
     std::int64_t ql = std::int64_t(std::floor(q + 1e-12));
     double fr = q - double(ql);
     if (fr < 1e-12) {
@@ -119,11 +124,21 @@ Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, B
     c_.assign(gamma_.size(), 0.0);
     return;
   }
-  std::vector<int> cut_base;
+  std::vector<int> cut_base, cut_volume;
   for (const auto& f : spec_.outer) faces_.push_back(f);
   for (const auto& list : spec_.cutout_faces) {
     cut_base.push_back(int(faces_.size()));
     for (const auto& f : list) faces_.push_back(f);
+  }
+  for (std::size_t c = 0; c < ds.cutouts.size(); ++c) {  // a cutout volume constraint: a pseudo-face g(x,t)
+    cut_volume.push_back(-1);
+    if (c < spec_.cutout_volume.size() && spec_.cutout_volume[c]) {
+      cut_volume.back() = int(faces_.size());
+      Face f;
+      f.name = "volume";
+      f.value = *spec_.cutout_volume[c];
+      faces_.push_back(std::move(f));
+    }
   }
   for (const auto& f : faces_) time_dep_ = time_dep_ || !f.value.independent_of("t");
   const std::int64_t px = g.padded_x();
@@ -143,6 +158,18 @@ Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, B
       }
     }
     if (crossed.empty()) {
+      bool held = false;
+      for (std::size_t c = 0; c < ds.cutouts.size(); ++c)
+        if (cut_volume[c] >= 0 && ds.cutouts[c].contains(p, g.dim)) {  // u = g(p, t): no Omega terms
+          data_.push_back({cut_volume[c], p, 1.0});
+          held = true;
+          break;
+        }
+      if (held) {
+        ptr_.push_back(std::int64_t(idx_.size()));
+        dptr_.push_back(std::int64_t(data_.size()));
+        continue;
+      }
       for (std::size_t c = 0; c < ds.cutouts.size() && crossed.empty(); ++c) {
         if (!ds.cutouts[c].contains(p, g.dim)) continue;
         double best = 1e300;

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -17,11 +18,18 @@
 #include "horizon/core/version.hpp"
 #include "horizon/diffusion/constraints.hpp"
 #include "horizon/diffusion/domain.hpp"
+#include "horizon/diffusion/fd_reference.hpp"
 #include "horizon/diffusion/fft.hpp"
+#include "horizon/diffusion/fft_stepper.hpp"
 #include "horizon/diffusion/kernel.hpp"
 #include "horizon/diffusion/node_function.hpp"
 #include "horizon/diffusion/operator.hpp"
 #include "horizon/diffusion/stepper.hpp"
+#include "horizon/diffusion/backend.hpp"
+#include "horizon/diffusion/distributed.hpp"
+#include "horizon/diffusion/device_stepper.hpp"
+#include "horizon/diffusion/integrators.hpp"
+#include "horizon/diffusion/rkl2.hpp"
 #include "horizon/io/checkpoint.hpp"
 #include "horizon/io/field_series.hpp"
 
@@ -64,17 +72,22 @@ class DiffusionProblem final : public Problem {
   Expression initial_{"0", node_variables()};
   bool direct_ = false;
   Planner planner_ = Planner::measure;
+  Precision precision_ = Precision::f64;
   ConstraintMethod method_ = ConstraintMethod::ec;
   double penalty_ = 0;
   Integrator integrator_ = Integrator::euler;
+  std::string integrator_name_ = "euler";  // euler | rk4 | an advanced_integrators() name | steady
+  AdvancedConfig adv_;                     // settings of the rkl2/cn/bdf2/backward_euler/steady solvers
   double dt_ = 0, t_final_ = 0, dt_limit_ = 0;
   std::int64_t steps_ = 0;
   std::vector<std::array<double, 3>> probes_;
   std::filesystem::path out_dir_;
   std::int64_t every_ = 0, checkpoint_every_ = 0;
-  bool fields_ = true;
+  bool fields_ = true, slices_ = false;
+  std::optional<std::array<std::int64_t, 3>> fd_cells_;  // reference: {type: fd, cells: [...]}
   int threads_ = 0;
   std::string deck_text_;
+  std::string backend_;  ///< deck key `backend` (docs/gpu.md), "" = auto (mpi under mpirun -np P > 1); --backend overrides
 };
 
 Expression node_expr(const DeckNode& n, const std::string& key, const std::string& fallback = "") {
@@ -113,7 +126,8 @@ void DiffusionProblem::read(const DeckNode& root) {
   for (std::size_t a = 0; a < cells.size(); ++a)
     if (cells[a] < 2) disc.fail_at("cells", fmt::format("cells[{}] = {}: at least 2 nodes per axis", a, cells[a]));
   direct_ = disc.choice("operator", {"fft", "direct"}, "fft") == "direct";
-  planner_ = disc.choice("planner", {"measure", "estimate"}, "measure") == "measure" ? Planner::measure : Planner::estimate;
+  planner_ = parse_planner(disc.choice("planner", {"measure", "estimate", "patient"}, "measure"));
+  precision_ = root.choice("precision", {"double", "float"}, "double") == "float" ? Precision::f32 : Precision::f64;
 
   DeckNode dom = root.child("domain");
   DeckNode om = dom.child("omega");
@@ -187,15 +201,22 @@ void DiffusionProblem::read(const DeckNode& root) {
         names = {"top", "bottom"};
       }
       if (s.type != Shape::Type::box && !(s.radius > 0)) c.fail_at("radius", "expected a radius > 0");
+      std::optional<Expression> cut_volume;
       if (auto bc = c.optional_child("boundary")) {
+        if (bc->has("volume")) {  // g on this cutout's Gamma nodes (any shape; the only choice for a sphere)
+          cut_volume = node_expr(*bc, "volume");
+          for (const auto& key : bc->keys())
+            if (key != "volume") bc->fail_at(key, "give this cutout either boundary.volume or face conditions, not both");
+        }
         for (const auto& key : bc->keys()) {
+          if (key == "volume") continue;
           if (std::find(names.begin(), names.end(), key) == names.end()) {
             std::string why = shape == "cylinder" && key == "side"
                                   ? "the lateral face of a cylinder cutout cannot carry a local condition "
                                     "(paper 5.3; its Gamma nodes take the nearer of top/bottom)"
                                   : fmt::format("a {} cutout has no face '{}' (faces: {})", shape, key,
                                                 names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", ")));
-            bc->fail_at(key, why);
+            bc->fail_at(key, why + (shape == "sphere" ? " (a sphere takes boundary: {volume: EXPR})" : ""));
           }
           Face f;
           read_face(*bc, key, f);
@@ -216,6 +237,7 @@ void DiffusionProblem::read(const DeckNode& root) {
       }
       dspec_.cutouts.push_back(s);
       bspec_.cutout_faces.push_back(std::move(faces));
+      bspec_.cutout_volume.push_back(std::move(cut_volume));
       (void)names;
     }
   }
@@ -236,8 +258,9 @@ void DiffusionProblem::read(const DeckNode& root) {
       if (key != "volume" && key != "mirror")
         bnd.fail_at(key, "give either boundary.volume (g on all of Gamma) or local face conditions, not both");
     for (std::size_t c = 0; c < bspec_.cutout_faces.size(); ++c)
-      if (!bspec_.cutout_faces[c].empty())
-        dom.fail_at("cutouts", "cutout face conditions cannot be combined with boundary.volume");
+      if (!bspec_.cutout_faces[c].empty() || bspec_.cutout_volume[c])
+        dom.fail_at("cutouts", "cutout conditions cannot be combined with boundary.volume (which already covers all of "
+                               "Gamma, the cutouts' nodes included)");
   } else {
     for (const auto& key : bnd.keys()) {
       if (key == "mirror") continue;
@@ -257,9 +280,11 @@ void DiffusionProblem::read(const DeckNode& root) {
     for (std::size_t c = 0; c < dspec_.cutouts.size(); ++c) {
       const Shape& s = dspec_.cutouts[c];
       std::size_t need = s.type == Shape::Type::box ? std::size_t(2 * dim) : s.type == Shape::Type::cylinder ? 2 : 0;
+      if (bspec_.cutout_volume[c]) continue;
       if (s.type == Shape::Type::sphere)
         dom.fail_at("cutouts", fmt::format("cutout {} is a sphere: local conditions on curved faces are not supported; "
-                                           "use boundary.volume", c));
+                                           "give it a volume constraint (boundary: {{volume: EXPR}}) or use "
+                                           "boundary.volume for all of Gamma", c));
       if (bspec_.cutout_faces[c].size() != need)
         dom.fail_at("cutouts", fmt::format("cutout {} needs a condition on each of its {} faces (boundary: ...)", c, need));
     }
@@ -290,9 +315,33 @@ void DiffusionProblem::read(const DeckNode& root) {
 
   // Time.
   DeckNode tm = root.child("time");
-  integrator_ = tm.choice("integrator", diffusion_integrators(), "euler") == "euler" ? Integrator::euler : Integrator::rk4;
-  t_final_ = tm.number("t_final");
-  if (!(t_final_ > 0)) tm.fail_at("t_final", "expected t_final > 0");
+  integrator_name_ = tm.choice("integrator", diffusion_integrators(), "euler");
+  integrator_ = integrator_name_ == "rk4" ? Integrator::rk4 : Integrator::euler;
+  const bool steady = tm.choice("mode", {"transient", "steady"}, "transient") == "steady";
+  if (steady) integrator_name_ = "steady";
+  const bool advanced = integrator_name_ != "euler" && integrator_name_ != "rk4";
+  t_final_ = steady ? tm.number("t_final", 0.0) : tm.number("t_final");
+  if (steady ? !(t_final_ >= 0) : !(t_final_ > 0))
+    tm.fail_at("t_final", steady ? "expected t_final >= 0 (the time of the boundary data and source)" : "expected t_final > 0");
+  {
+    DeckNode sol = root.section("solver");  // Krylov settings of the implicit and steady solvers
+    adv_.krylov.tol = sol.number("tol", 1e-8);
+    adv_.krylov.max_iterations = int(sol.integer("max_iterations", 500));
+    adv_.krylov.restart = int(sol.integer("restart", 40));
+    if (!(adv_.krylov.tol > 0 && adv_.krylov.tol < 1)) sol.fail_at("tol", "expected 0 < solver.tol < 1");
+    if (adv_.krylov.max_iterations < 1) sol.fail_at("max_iterations", "expected solver.max_iterations >= 1");
+    if (adv_.krylov.restart < 1) sol.fail_at("restart", "expected solver.restart >= 1");
+  }
+  adv_.adaptive = tm.has("rtol") || tm.has("atol");
+  if (adv_.adaptive) {
+    if (integrator_name_ != "bdf2") tm.fail_at(tm.has("rtol") ? "rtol" : "atol", "time.rtol/atol (adaptive steps) need time.integrator: bdf2");
+    adv_.rtol = tm.number("rtol", 1e-4);
+    adv_.atol = tm.number("atol", 1e-6);
+    if (!(adv_.rtol >= 0) || !(adv_.atol >= 0) || adv_.rtol + adv_.atol <= 0)
+      tm.fail_at("rtol", "expected rtol >= 0, atol >= 0, not both 0");
+    adv_.dt_initial = tm.number("dt_initial", 0.0);
+    if (adv_.dt_initial < 0) tm.fail_at("dt_initial", "expected dt_initial >= 0 (0: 1e-3 dt)");
+  }
   bool force = tm.boolean("force_dt", false);
   double safety = tm.number("safety", 0.9);
   if (!(safety > 0 && safety <= 1)) tm.fail_at("safety", "expected 0 < safety <= 1");
@@ -321,7 +370,44 @@ void DiffusionProblem::read(const DeckNode& root) {
   }
   const double rate = stiffness_rate(grid_, kernel(), nu_, factor, method_, penalty_);
   dt_limit_ = stability_constant(integrator_) / rate;
-  if (dt_text == "auto") {
+  if (advanced) {
+    if (method_ != ConstraintMethod::ec)
+      con.fail_at("method", fmt::format("time.integrator {} supports constraint.method: ec only", integrator_name_));
+    if (is_implicit_integrator(integrator_name_) && nonlinear_)
+      root.fail_at("nonlinear", fmt::format("{} needs the linear operator (use rkl2, rk4 or euler for a nonlinear kernel)",
+                                            integrator_name_));
+    adv_.integrator = integrator_name_;
+    adv_.rate = rate;
+    adv_.safety = safety;
+    adv_.planner = planner_;
+    if (steady) {
+      dt_ = t_final_;
+      steps_ = 1;
+    } else if (dt_text == "auto") {
+      if (!adv_.adaptive)
+        tm.fail_at("dt", fmt::format("{} needs a step time.dt (it is not limited by the explicit stability bound {:.6g}); "
+                                     "or give time.rtol/atol with bdf2 (then dt is the output interval, auto = t_final)",
+                                     integrator_name_, dt_limit_));
+      dt_ = t_final_;
+      tm.set_resolved("dt", YAML::Node(dt_));
+    } else {
+      dt_ = tm.number("dt");
+      if (!(dt_ > 0)) tm.fail_at("dt", "expected dt > 0 or auto");
+    }
+    adv_.dt = dt_;
+    if (tm.has("stages")) {
+      if (integrator_name_ != "rkl2") tm.fail_at("stages", "time.stages applies to time.integrator: rkl2 only");
+      adv_.stages = int(tm.integer("stages"));
+      const int smin = rkl2_stages(rate, dt_, safety);
+      if (adv_.stages < smin)
+        tm.fail_at("stages", fmt::format("time.stages = {} is below the {} stages RKL2 needs for stability at dt = {} "
+                                         "(rate dt / safety <= (s^2 + s - 2)/2)", adv_.stages, smin, dt_));
+    }
+    if (!steady) {
+      steps_ = std::int64_t(std::ceil(t_final_ / dt_ - 1e-9));
+      if (steps_ < 1) steps_ = 1;
+    }
+  } else if (dt_text == "auto") {
     dt_ = safety * dt_limit_;
     tm.set_resolved("dt", YAML::Node(dt_));
   } else {
@@ -333,8 +419,10 @@ void DiffusionProblem::read(const DeckNode& root) {
                                    dt_, dt_limit_, integrator_ == Integrator::euler ? "forward Euler" : "RK4",
                                    stability_constant(integrator_)));
   }
-  steps_ = std::int64_t(std::ceil(t_final_ / dt_ - 1e-9));  // "while t^n < t_max" (App. C)
-  if (steps_ < 1) steps_ = 1;
+  if (!advanced) {
+    steps_ = std::int64_t(std::ceil(t_final_ / dt_ - 1e-9));  // "while t^n < t_max" (App. C)
+    if (steps_ < 1) steps_ = 1;
+  }
 
   // Probes.
   if (auto pr = root.optional_child("probes")) {
@@ -360,10 +448,41 @@ void DiffusionProblem::read(const DeckNode& root) {
   if (every_ < 0) out.fail_at("every", "expected a step count >= 0 (0: initial and final only)");
   if (checkpoint_every_ < 0) out.fail_at("checkpoint_every", "expected a step count >= 0 (0: none)");
   fields_ = out.boolean("fields", true);
+  slices_ = out.boolean("slices", false);
+  if (auto ref = root.optional_child("reference")) {  // the local finite-difference reference (Fig. 12)
+    ref->choice("type", {"fd"});
+    std::vector<long long> rc = ref->integers("cells");
+    if (int(rc.size()) != dim) ref->fail_at("cells", fmt::format("expected {} entries, one per axis", dim));
+    std::array<std::int64_t, 3> fc{1, 1, 1};
+    for (int a = 0; a < dim; ++a) {
+      if (rc[std::size_t(a)] < 2) ref->fail_at("cells", "at least 2 cells per axis");
+      fc[std::size_t(a)] = rc[std::size_t(a)];
+    }
+    if (bspec_.volume) ref->fail_at("type", "the fd reference needs local face conditions (boundary.x- ...), not boundary.volume");
+    if (source_ || nonlinear_) ref->fail_at("type", "the fd reference solves u_t = nu lap u: no source, no nonlinear kernel");
+    fd_cells_ = fc;
+  }
+  if (root.has("backend")) {  // cpu | mpi | cuda: an input error when not compiled in or not supported there
+    backend_ = root.choice("backend", backend_names());
+    if (auto why = backend_unavailable_reason(parse_backend(backend_)); !why.empty()) root.fail_at("backend", why);
+    if (backend_ == "cuda") {
+      if (auto why = device_unsupported_reason(direct_, nonlinear_, integrator_name_); !why.empty())
+        root.fail_at("backend", "backend cuda: " + why);
+      if (precision_ == Precision::f32)
+        root.fail_at("backend", "backend cuda: precision: float runs on the CPU only (the device computes in double)");
+    }
+  }
   // The identity a checkpoint is checked against: the resolved deck without its output settings.
   YAML::Node id = YAML::Clone(root.yaml());
   id.remove("output");
+  id.remove("reference");  // does not change u
+  id.remove("backend");    // a checkpoint moves between backends
   deck_text_ = YAML::Dump(id);
+  if (precision_ == Precision::f32 &&
+      (direct_ || nonlinear_ || integrator_name_ != (integrator_ == Integrator::rk4 ? "rk4" : "euler") ||
+       !has_fused_fft_stepper(FftStepperConfig{integrator_, method_, dt_, penalty_, 0, planner_, precision_})))
+    root.fail_at("precision", "precision: float is available for the linear FFT operator with time.integrator euler "
+                              "(constraint ec or vp) or rk4 (ec); use precision: double here");
 }
 
 std::int64_t nearest_node(const Grid& g, const std::array<double, 3>& x) {
@@ -377,6 +496,38 @@ std::int64_t nearest_node(const Grid& g, const std::array<double, 3>& x) {
 
 nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();
+  // The backend: the command line's --backend, else the deck's, else auto; never a silent fallback (docs/gpu.md).
+  const Backend backend = resolve_run_backend(backend_, options.backend);
+  if (backend == Backend::mpi) {  // the slab engine of src/mpi/ (docs/scaling.md)
+    DiffusionRun dr;
+    if (fd_cells_) dr.skipped.push_back("reference");  // serial-only extras: skipped with a warning
+    if (slices_) dr.skipped.push_back("output.slices");
+    dr.grid = grid_;
+    dr.domain = dspec_;
+    dr.boundary = bspec_;
+    dr.kernel = kernel();
+    dr.nu = nu_;
+    dr.delta = delta_;
+    dr.nonlinear = nonlinear_;
+    dr.source = source_;
+    dr.exact = exact_;
+    dr.initial = initial_;
+    dr.direct = direct_;
+    dr.planner = planner_;
+    dr.method = method_;
+    dr.penalty = penalty_;
+    dr.integrator = integrator_name_;
+    dr.dt = dt_;
+    dr.dt_limit = dt_limit_;
+    dr.steps = steps_;
+    dr.probes = probes_;
+    dr.every = every_;
+    dr.checkpoint_every = checkpoint_every_;
+    dr.fields = fields_;
+    dr.threads = threads_;
+    dr.deck_text = deck_text_;
+    return run_mpi(dr, out, options);
+  }
   const int threads = options.threads > 0 ? options.threads : threads_;
   const Grid& g = grid_;
   std::optional<io::Checkpoint> resume;
@@ -395,9 +546,30 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   if (source_) src.emplace(*source_, g, delta_, nu_, threads);
   std::unique_ptr<Operator> op;
   std::unique_ptr<Stepper> stepper;
-  const bool fused = !direct_ && !nonlinear_ && method_ == ConstraintMethod::ec && integrator_ == Integrator::euler;
-  if (fused) {
-    stepper = make_fused_euler_ec(g, k, nu_, dom, cons, src ? &*src : nullptr, dt_, threads, planner_);
+  const bool advanced = integrator_name_ != "euler" && integrator_name_ != "rk4";
+  const FftStepperConfig fcfg{integrator_, method_, dt_, penalty_, threads, planner_, precision_};
+  const bool fused = !advanced && !direct_ && !nonlinear_ && has_fused_fft_stepper(fcfg);
+  ReportingStepper* reporting = nullptr;
+  DeviceStepper* device = nullptr;
+  if (backend == Backend::cuda) {
+    if (auto why = device_unsupported_reason(direct_, nonlinear_, integrator_name_); !why.empty())
+      throw InputError("--backend cuda: " + why);
+    if (precision_ == Precision::f32)
+      throw InputError("--backend cuda: precision: float runs on the CPU only (the device computes in double)");
+    auto st = make_device_stepper("cuda", g, k, nu_, dom, cons, src ? &*src : nullptr, nonlinear_,
+                                  StepperConfig{integrator_, method_, dt_, penalty_, threads});
+    device = st.get();
+    stepper = std::move(st);
+  } else if (advanced) {
+    op = direct_ ? make_direct_operator(g, k, nu_, nonlinear_, threads)
+                 : make_fft_operator(g, k, nu_, nonlinear_, threads, planner_);
+    AdvancedConfig cfg = adv_;
+    cfg.threads = threads;
+    auto st = make_advanced_stepper(g, *op, k, nu_, dom, cons, src ? &*src : nullptr, cfg);
+    reporting = st.get();
+    stepper = std::move(st);
+  } else if (fused) {
+    stepper = make_fft_linear_stepper(g, k, nu_, dom, cons, src ? &*src : nullptr, fcfg);
   } else {
     op = direct_ ? make_direct_operator(g, k, nu_, nonlinear_, threads)
                  : make_fft_operator(g, k, nu_, nonlinear_, threads, planner_);
@@ -407,6 +579,11 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   const double beta = discrete_beta(g, k);
 
   AlignedBuffer u(g.padded_size());
+  bool host_stale = false;  // device backends: u on the host is behind the device state until downloaded
+  auto sync_host = [&] {
+    if (device && host_stale) device->download(u.data());
+    host_stale = false;
+  };
   NodeFunction u0(initial_, g, delta_, nu_, threads);
   std::vector<double> scratch(std::size_t(g.padded_size()), 0.0);
   u0.evaluate(nullptr, 0.0, scratch.data());
@@ -444,21 +621,107 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   nlohmann::json outputs = nlohmann::json::array();
   nlohmann::json error_history = nlohmann::json::array();
 
+  // The mid-planes through the node nearest the Omega box centre (slices, and the reference's cross-section).
+  std::array<std::int64_t, 3> mid{0, 0, 0};
+  for (int a = 0; a < g.dim; ++a)
+    mid[std::size_t(a)] = std::clamp<std::int64_t>(
+        std::llround((0.5 * (dspec_.omega_lo[a] + dspec_.omega_hi[a]) - g.lo[a]) / g.spacing[a]), 0, g.cells[a] - 1);
+  std::optional<FdReference> fd;
+  std::vector<double> fdv;
+  nlohmann::json reference_history = nlohmann::json::array();
+  if (fd_cells_) {
+    fd.emplace(g.dim, dspec_, bspec_, initial_, nu_, delta_, *fd_cells_, threads);
+    fdv.assign(std::size_t(g.padded_size()), 0.0);
+  }
+  // Cross-section used for the reference statistics: y = mid in 3D (the paper's Fig. 12), everything in 1D/2D.
+  auto in_section = [&](std::int64_t n) { return g.dim < 3 || (n / g.padded_x()) % g.cells[1] == mid[1]; };
+  auto compare_reference = [&](std::int64_t step, double t) {
+    fd->advance_to(t);
+    const std::int64_t px = g.padded_x();
+    for (std::int64_t n : dom.omega) {
+      auto p = node_point(g, n % px, (n / px) % g.cells[1], n / px / g.cells[1]);
+      fdv[std::size_t(n)] = fd->value(p);
+    }
+    nlohmann::json row = {{"step", step}, {"t", t}, {"fd_steps", fd->steps()}};
+    for (bool section : {true, false}) {
+      double ref_max = 0, dmax = 0, dsum = 0;
+      std::int64_t cnt = 0;
+      for (std::int64_t n : dom.omega) {
+        if (section && !in_section(n)) continue;
+        double v = fdv[std::size_t(n)];
+        if (std::isnan(v)) continue;
+        ref_max = std::max(ref_max, std::abs(v));
+        double d = std::abs(u[n] - v);
+        dmax = std::max(dmax, d);
+        dsum += d;
+        ++cnt;
+      }
+      double scale = ref_max > 0 ? ref_max : 1;
+      row[section ? "section" : "omega"] = {{"mean", cnt ? dsum / double(cnt) / scale : 0.0}, {"max", dmax / scale},
+                                           {"nodes", cnt}, {"max_abs_fd", ref_max}};
+    }
+    reference_history.push_back(row);
+  };
+  auto write_slices = [&](std::int64_t step, double t) {
+    std::vector<std::pair<std::string, int>> planes;  // name, the fixed axis (-1: none)
+    if (g.dim == 2) planes = {{"xy", -1}};
+    if (g.dim == 3) planes = {{"xz", 1}, {"yz", 0}};
+    for (const auto& [name, fixed] : planes) {
+      std::ostringstream csv;
+      csv << name[0] << ',' << name[1] << ",u";
+      if (exact) csv << ",u_exact,error";
+      if (fd) csv << ",u_fd,difference";
+      csv << ",in_omega\n";
+      const int a0 = kAxes[0] == name[0] ? 0 : kAxes[1] == name[0] ? 1 : 2, a1 = kAxes[1] == name[1] ? 1 : 2;
+      for (std::int64_t q = 0; q < g.cells[a1]; ++q)
+        for (std::int64_t r = 0; r < g.cells[a0]; ++r) {
+          std::array<std::int64_t, 3> idx = mid;
+          idx[std::size_t(a0)] = r;
+          idx[std::size_t(a1)] = q;
+          if (g.dim == 2) idx[2] = 0;
+          const std::int64_t n = g.padded_index(idx[0], idx[1], idx[2]);
+          const bool om = dom.kind[std::size_t(n)] == NodeKind::omega;
+          csv << fmt_g(g.coord(a0, r)) << ',' << fmt_g(g.coord(a1, q)) << ',' << fmt_g(u[n]);
+          if (exact) csv << ',' << fmt_g(scratch[std::size_t(n)]) << ',' << fmt_g(om ? u[n] - scratch[std::size_t(n)] : 0.0);
+          if (fd) csv << ',' << fmt_g(om ? fdv[std::size_t(n)] : 0.0) << ',' << fmt_g(om ? u[n] - fdv[std::size_t(n)] : 0.0);
+          csv << ',' << (om ? 1 : 0) << '\n';
+        }
+      std::string file = fmt::format("slice-{}-{:06d}.csv", name, step);
+      out.write(file, csv.str());
+      (void)fixed;
+      outputs.push_back({{"step", step}, {"t", t}, {"file", file}, {"plane", name},
+                         {"at", fixed < 0 ? 0.0 : g.coord(fixed, mid[std::size_t(fixed)])}});
+    }
+  };
+
   auto error_now = [&](double t) {
+    if (device) {  // exact on the host (parser), |Omega| values up, the max reduction on the device
+      exact->evaluate_at(dom.omega, nullptr, t, scratch.data());
+      const double e = device->max_abs_error(scratch.data());
+      return u0_norm > 0 ? e / u0_norm : e;
+    }
     exact->evaluate_at(dom.omega, nullptr, t, scratch.data());
     double e = 0;
     for (std::int64_t n : dom.omega) e = std::max(e, std::abs(u[n] - scratch[std::size_t(n)]));
     return u0_norm > 0 ? e / u0_norm : e;
   };
   auto write_output = [&](std::int64_t step, double t) {
-    if (!fields_) return;
+    sync_host();
+    if (fd) compare_reference(step, t);
+    if (!fields_ && !slices_) return;
     if (exact) exact->evaluate(nullptr, t, scratch.data());
+    if (slices_) write_slices(step, t);
+    if (!fields_) return;
     if (g.dim == 1) {
       std::ostringstream csv;
-      csv << (exact ? "x,u,u_exact,error,in_omega\n" : "x,u,in_omega\n");
+      csv << (exact ? "x,u,u_exact,error" : "x,u") << (fd ? ",u_fd,difference" : "") << ",in_omega\n";
       for (std::int64_t i = 0; i < g.cells[0]; ++i) {
         csv << fmt_g(g.coord(0, i)) << ',' << fmt_g(u[i]);
         if (exact) csv << ',' << fmt_g(scratch[std::size_t(i)]) << ',' << fmt_g(u[i] - scratch[std::size_t(i)]);
+        if (fd) {
+          const bool om = dom.kind[std::size_t(i)] == NodeKind::omega;
+          csv << ',' << fmt_g(om ? fdv[std::size_t(i)] : 0.0) << ',' << fmt_g(om ? u[i] - fdv[std::size_t(i)] : 0.0);
+        }
         csv << ',' << (dom.kind[std::size_t(i)] == NodeKind::omega ? 1 : 0) << '\n';
       }
       std::string name = fmt::format("field_{:06d}.csv", step);
@@ -472,11 +735,19 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
         for (std::int64_t n : dom.omega) err[std::size_t(n)] = (u[n] - scratch[std::size_t(n)]) / (u0_norm > 0 ? u0_norm : 1);
         views.push_back({"error", err.data(), g.padded_x()});
       }
+      std::vector<double> diff;
+      if (fd) {
+        diff.assign(scratch.size(), 0.0);
+        for (std::int64_t n : dom.omega) diff[std::size_t(n)] = u[n] - fdv[std::size_t(n)];
+        views.push_back({"u_fd", fdv.data(), g.padded_x()});
+        views.push_back({"difference", diff.data(), g.padded_x()});
+      }
       series->write(t, views);
       outputs.push_back({{"step", step}, {"t", t}, {"file", "fields.xmf"}});
     }
   };
   auto checkpoint = [&](std::int64_t step, const std::string& name) {
+    sync_host();
     io::Checkpoint c;
     std::vector<double> packed(std::size_t(g.nodes()));
     for (std::int64_t l = 0, q = 0; l < g.cells[2]; ++l)
@@ -495,7 +766,11 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   auto record_probes = [&](std::int64_t step, double t) {
     if (probe_idx.empty()) return;
     probe_csv << step << ',' << fmt_g(t);
-    for (auto n : probe_idx) probe_csv << ',' << fmt_g(u[n]);
+    if (device && host_stale) {
+      for (double v : device->gather(probe_idx)) probe_csv << ',' << fmt_g(v);
+    } else {
+      for (auto n : probe_idx) probe_csv << ',' << fmt_g(u[n]);
+    }
     probe_csv << '\n';
   };
 
@@ -516,6 +791,7 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   std::string checkpoint_file;
   for (; n < steps_; ++n) {
     stepper->step(u.data(), n);
+    host_stale = device != nullptr;
     const std::int64_t s = n + 1;
     const double t = double(s) * dt_;
     if (exact) {
@@ -569,7 +845,12 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   }
   if (!probe_idx.empty()) out.write("probes.csv", probe_csv.str());
   double mean = 0;
-  for (std::int64_t q : dom.omega) mean += u[q];
+  if (device) {
+    mean = device->engine().sum_omega(Slot::u);
+  } else {
+    for (std::int64_t q : dom.omega) mean += u[q];
+  }
+  sync_host();
   mean /= double(dom.omega.size());
   nlohmann::json probes = nlohmann::json::array();
   for (std::size_t p = 0; p < probes_.size(); ++p) {
@@ -591,9 +872,18 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   summary["nodes"] = {{"omega", dom.omega.size()}, {"gamma", dom.gamma.size()}, {"gap", dom.gap.size()}};
   summary["operator"] = direct_ ? "direct" : "fft";
   summary["fused_step"] = fused;
-  summary["integrator"] = integrator_ == Integrator::euler ? "euler" : "rk4";
+  summary["precision"] = precision_name(precision_);
+  summary["planner"] = planner_name(planner_);
+  summary["integrator"] = integrator_name_;
+  summary["mode"] = integrator_name_ == "steady" ? "steady" : "transient";
+  if (reporting) summary["solver"] = reporting->report();
   summary["constraint"] = method_ == ConstraintMethod::ec ? "ec" : "vp";
   summary["threads"] = resolve_threads(threads);
+  summary["backend"] = backend_name(backend);
+  if (device) {
+    summary["device"] = device->engine().description();
+    summary["fused_step"] = device->plan().fused;  // the device fuses linear EC Euler only
+  }
   summary["probes"] = probes;
   summary["mean_u"] = mean;
   if (exact) {
@@ -601,6 +891,11 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
     summary["final_relative_error"] = error_now(t_end);
     summary["error_history"] = error_history;
   }
+  if (fd)
+    summary["reference"] = {{"type", "fd"}, {"cells", std::vector<std::int64_t>(fd_cells_->begin(), fd_cells_->begin() + g.dim)},
+                            {"dt", fd->dt()}, {"active_cells", fd->active_cells()},
+                            {"section", g.dim == 3 ? fmt::format("y = {}", fmt_g(g.coord(1, mid[1]))) : "all"},
+                            {"history", reference_history}};
   if (!checkpoint_file.empty()) summary["checkpoint"] = checkpoint_file;
   summary["outputs"] = outputs;
   summary["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -613,7 +908,11 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
 
 std::vector<std::string> diffusion_kernels() { return {"conic", "constant", "inverse_square", "expression"}; }
 std::vector<std::string> diffusion_operators() { return {"fft", "direct"}; }
-std::vector<std::string> diffusion_integrators() { return {"euler", "rk4"}; }
+std::vector<std::string> diffusion_integrators() {
+  std::vector<std::string> v{"euler", "rk4"};
+  for (const auto& n : advanced_integrators()) v.push_back(n);
+  return v;
+}
 
 std::unique_ptr<Problem> make_diffusion_problem(const DeckNode& root) { return std::make_unique<DiffusionProblem>(root); }
 

@@ -1,4 +1,4 @@
-// Kernel evaluation, sampling on the periodic grid (minimum image), beta^N (eq. 31) and the discrete symbol.
+// Kernel evaluation, sampling on the periodic grid (minimum image), beta^N (eq. 31) and the discrete symbol, with little memory.
 #include "horizon/diffusion/kernel.hpp"
 
 #include <cmath>
@@ -35,40 +35,60 @@ double periodic_offset(const Grid& g, int a, std::int64_t i) {
   return double(k) * g.spacing[a];
 }
 
+void sample_kernel_into(const Grid& g, const Kernel& k, double* mu) {
+  const std::int64_t px = g.padded_x();
+  for (std::int64_t l = 0; l < g.cells[2]; ++l) {
+    double z = g.dim > 2 ? periodic_offset(g, 2, l) : 0.0;
+    for (std::int64_t j = 0; j < g.cells[1]; ++j) {
+      double y = g.dim > 1 ? periodic_offset(g, 1, j) : 0.0;
+      const std::int64_t row = g.padded_index(0, j, l);
+      for (std::int64_t i = 0; i < g.cells[0]; ++i) {
+        double x = periodic_offset(g, 0, i);
+        mu[row + i] = k(std::sqrt(x * x + y * y + z * z));
+      }
+      for (std::int64_t i = g.cells[0]; i < px; ++i) mu[row + i] = 0.0;
+    }
+  }
+}
+
 std::vector<double> sample_kernel(const Grid& g, const Kernel& k) {
   std::vector<double> mu(g.padded_size(), 0.0);
+  sample_kernel_into(g, k, mu.data());
+  return mu;
+}
+
+double discrete_beta(const Grid& g, const Kernel& k) {
+  // The same values and summation order as summing sample_kernel over the nodes, without storing them.
+  double s = 0;
   for (std::int64_t l = 0; l < g.cells[2]; ++l) {
     double z = g.dim > 2 ? periodic_offset(g, 2, l) : 0.0;
     for (std::int64_t j = 0; j < g.cells[1]; ++j) {
       double y = g.dim > 1 ? periodic_offset(g, 1, j) : 0.0;
       for (std::int64_t i = 0; i < g.cells[0]; ++i) {
         double x = periodic_offset(g, 0, i);
-        mu[g.padded_index(i, j, l)] = k(std::sqrt(x * x + y * y + z * z));
+        s += k(std::sqrt(x * x + y * y + z * z));
       }
     }
   }
-  return mu;
-}
-
-double discrete_beta(const Grid& g, const Kernel& k) {
-  std::vector<double> mu = sample_kernel(g, k);
-  double s = 0;  // the same nodes and order for every caller: deterministic
-  for (std::int64_t l = 0; l < g.cells[2]; ++l)
-    for (std::int64_t j = 0; j < g.cells[1]; ++j)
-      for (std::int64_t i = 0; i < g.cells[0]; ++i) s += mu[g.padded_index(i, j, l)];
   return s * g.cell_volume();
 }
 
 std::vector<double> kernel_symbol(const Grid& g, const Kernel& k) {
   AlignedBuffer buf(g.padded_size());
   FftPair fft(g, buf.data(), 1, Planner::estimate);
-  std::vector<double> mu = sample_kernel(g, k);
-  for (std::int64_t n = 0; n < g.padded_size(); ++n) buf[n] = mu[n];
+  sample_kernel_into(g, k, buf.data());
   fft.forward();
   std::vector<double> sym(g.spectral_size());
   const fftw_complex* c = fft.spectrum();
   for (std::int64_t n = 0; n < g.spectral_size(); ++n) sym[n] = c[n][0] * g.cell_volume();
   return sym;
+}
+
+void kernel_symbol_into(const Grid& g, const Kernel& k, double* buffer, BasicFftPair<double>& fft) {
+  sample_kernel_into(g, k, buffer);
+  fft.forward(buffer);
+  const double dv = g.cell_volume();
+  for (std::int64_t n = 0; n < g.spectral_size(); ++n) buffer[n] = buffer[2 * n] * dv;  // compacts in place
 }
 
 }  // namespace horizon::diffusion

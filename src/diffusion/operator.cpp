@@ -1,7 +1,9 @@
-// FFT-convolution (eqs. 30, 34) and direct one-point-quadrature (eq. 28) peridynamic diffusion operators.
+// FFT-convolution (eqs. 30, 34) and direct one-point-quadrature (eq. 28) peridynamic diffusion operators, each in the fewest passes.
 #include "horizon/diffusion/operator.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "horizon/diffusion/node_function.hpp"
 
@@ -14,47 +16,46 @@ std::string trimmed(const std::string& s) {
   return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
 }
 
-// Loops over the real nodes of a padded array, row by row, in parallel.
+// f(row_begin, row_end) for every row of real nodes of a padded array, in parallel.
 template <class F>
-void for_nodes(const Grid& g, int threads, F&& f) {
+void for_rows(const Grid& g, int threads, F&& f) {
   const std::int64_t nx = g.cells[0], rows = g.cells[1] * g.cells[2], px = g.padded_x();
 #pragma omp parallel for num_threads(threads) schedule(static)
-  for (std::int64_t r = 0; r < rows; ++r)
-    for (std::int64_t i = 0; i < nx; ++i) f(r * px + i);
+  for (std::int64_t r = 0; r < rows; ++r) f(r * px, r * px + nx);
 }
 
-void zero_padding(const Grid& g, double* a) {
-  const std::int64_t nx = g.cells[0], rows = g.cells[1] * g.cells[2], px = g.padded_x();
-  for (std::int64_t r = 0; r < rows; ++r)
-    for (std::int64_t i = nx; i < px; ++i) a[r * px + i] = 0.0;
+void zero_padding(const Grid& g, int threads, double* a) {
+  const std::int64_t nx = g.cells[0], px = g.padded_x();
+  for_rows(g, threads, [&](std::int64_t b, std::int64_t) {
+    for (std::int64_t i = b + nx; i < b + px; ++i) a[i] = 0.0;
+  });
 }
 
+// Passes over memory per apply (N-sized arrays; the FFTs themselves not counted):
+//   linear:    1 (copy u into Lu) + 1 r2c + 1 spectral pass + 1 c2r, in place in Lu;
+//   nonlinear: f, h evaluations (none for f or h = "u") + 1 input pass writing all convolution inputs
+//              + per convolution (4, or 2 when f = h) r2c + spectral pass + c2r in place + 1 combining pass.
 class FftOperator final : public Operator {
  public:
   FftOperator(const Grid& g, const Kernel& k, double nu, std::optional<NonlinearSpec> nl, int threads, Planner planner)
       : g_(g), nu_(nu), threads_(resolve_threads(threads)), buf_(g.padded_size()),
         fft_(g, buf_.data(), threads, planner) {  // plan before any array is filled
     beta_ = discrete_beta(g, k);
-    // Real kernel spectrum, pre-scaled by Delta V / N (FFTW's c2r is unnormalised).
-    std::vector<double> mu = sample_kernel(g, k);
-    for (std::int64_t n = 0; n < g.padded_size(); ++n) buf_[n] = mu[n];
-    fft_.forward();
-    sym_.resize(std::size_t(g.spectral_size()));
-    const double scale = g.cell_volume() / double(g.nodes());
-    for (std::int64_t n = 0; n < g.spectral_size(); ++n) sym_[std::size_t(n)] = fft_.spectrum()[n][0] * scale;
+    std::vector<double> sym = kernel_symbol(g, k);  // dV mu_hat_k
+    const double inv_n = 1.0 / double(g.nodes());
+    mult_.resize(sym.size());
     if (nl) {
       same_ = trimmed(nl->f.text()) == trimmed(nl->h.text());
+      const double s = same_ ? nu : 0.5 * nu;  // eq. 61 pairs the halves of eq. 34 when f = h
+      for (std::size_t q = 0; q < sym.size(); ++q) mult_[q] = s * sym[q] * inv_n;
       f_.emplace(nl->f, g, k.delta(), nu, threads);
       h_.emplace(nl->h, g, k.delta(), nu, threads);
-      fa_ = AlignedBuffer(g.padded_size());
-      ha_ = AlignedBuffer(g.padded_size());
-      t1_ = AlignedBuffer(g.padded_size());
-      c1_ = AlignedBuffer(g.padded_size());
-      c2_ = AlignedBuffer(g.padded_size());
-      if (!same_) {
-        c3_ = AlignedBuffer(g.padded_size());
-        c4_ = AlignedBuffer(g.padded_size());
-      }
+      const std::int64_t np = g.padded_size();
+      if (!f_->is_identity_u()) fa_ = AlignedBuffer(np);
+      if (!same_ && !h_->is_identity_u()) ha_ = AlignedBuffer(np);
+      for (int c = 0; c < (same_ ? 2 : 4); ++c) conv_[c] = AlignedBuffer(np);
+    } else {
+      for (std::size_t q = 0; q < sym.size(); ++q) mult_[q] = nu * (sym[q] - beta_) * inv_n;  // -beta folded in
     }
   }
 
@@ -63,58 +64,74 @@ class FftOperator final : public Operator {
 
   void apply(const double* u, double* Lu, double t) override {
     if (!f_) {
-      convolve(u, Lu, nu_);
-      const double nb = nu_ * beta_;
-      for_nodes(g_, threads_, [&](std::int64_t n) { Lu[n] -= nb * u[n]; });
-      zero_padding(g_, Lu);
+      // Lu = c2r(nu (dV mu_hat - beta)/N r2c(u)), in place in Lu when it is fftw-aligned.
+      double* b = fft_.compatible(Lu) ? Lu : buf_.data();
+      for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) { std::copy(u + lo, u + hi, b + lo); });
+      convolve(b);
+      if (b != Lu) for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) { std::copy(b + lo, b + hi, Lu + lo); });
+      zero_padding(g_, threads_, Lu);
       return;
     }
-    f_->evaluate(u, t, fa_.data());
-    if (!same_) h_->evaluate(u, t, ha_.data());
-    const double* f = fa_.data();
-    const double* h = same_ ? fa_.data() : ha_.data();
-    double* p = t1_.data();
+    const double* f = u;
+    const double* h = u;
+    if (!f_->is_identity_u()) {
+      f_->evaluate(u, t, fa_.data());
+      f = fa_.data();
+    }
     if (same_) {
-      // eq. 61 generalised: L u = nu dV { f [omega * (f u)] - f u (omega * f) }  (the halves of eq. 34 pair up)
-      for_nodes(g_, threads_, [&](std::int64_t n) { p[n] = f[n] * u[n]; });
-      convolve(p, c1_.data(), nu_);
-      convolve(f, c2_.data(), nu_);
-      const double* a = c1_.data();
-      const double* b = c2_.data();
-      for_nodes(g_, threads_, [&](std::int64_t n) { Lu[n] = f[n] * a[n] - f[n] * u[n] * b[n]; });
+      h = f;
+    } else if (!h_->is_identity_u()) {
+      h_->evaluate(u, t, ha_.data());
+      h = ha_.data();
+    }
+    double* c1 = conv_[0].data();
+    double* c2 = conv_[1].data();
+    if (same_) {
+      // eq. 61 generalised: L u = nu dV { f [omega * (f u)] - f u (omega * f) }
+      for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) {
+        for (std::int64_t n = lo; n < hi; ++n) {
+          c1[n] = f[n] * u[n];
+          c2[n] = f[n];
+        }
+      });
+      convolve(c1);
+      convolve(c2);
+      for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) {
+        for (std::int64_t n = lo; n < hi; ++n) Lu[n] = f[n] * c1[n] - f[n] * u[n] * c2[n];
+      });
     } else {
       // eq. 34: (nu dV / 2) { f [omega*(h u)] - f u (omega*h) + h [omega*(f u)] - h u (omega*f) }
-      for_nodes(g_, threads_, [&](std::int64_t n) { p[n] = h[n] * u[n]; });
-      convolve(p, c1_.data(), 0.5 * nu_);
-      convolve(h, c2_.data(), 0.5 * nu_);
-      for_nodes(g_, threads_, [&](std::int64_t n) { p[n] = f[n] * u[n]; });
-      convolve(p, c3_.data(), 0.5 * nu_);
-      convolve(f, c4_.data(), 0.5 * nu_);
-      const double *a = c1_.data(), *b = c2_.data(), *c = c3_.data(), *d = c4_.data();
-      for_nodes(g_, threads_, [&](std::int64_t n) {
-        Lu[n] = f[n] * a[n] - f[n] * u[n] * b[n] + h[n] * c[n] - h[n] * u[n] * d[n];
+      double* c3 = conv_[2].data();
+      double* c4 = conv_[3].data();
+      for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) {
+        for (std::int64_t n = lo; n < hi; ++n) {
+          c1[n] = h[n] * u[n];
+          c2[n] = h[n];
+          c3[n] = f[n] * u[n];
+          c4[n] = f[n];
+        }
+      });
+      for (auto& c : conv_) convolve(c.data());
+      for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) {
+        for (std::int64_t n = lo; n < hi; ++n)
+          Lu[n] = f[n] * c1[n] - f[n] * u[n] * c2[n] + h[n] * c3[n] - h[n] * u[n] * c4[n];
       });
     }
-    zero_padding(g_, Lu);
+    zero_padding(g_, threads_, Lu);
   }
 
  private:
-  // out = scale * dV * (omega *_T in)  (eq. 29), out's padding undefined.
-  void convolve(const double* in, double* out, double scale) {
-    double* b = buf_.data();
-    for_nodes(g_, threads_, [&](std::int64_t n) { b[n] = in[n]; });
-    fft_.forward();
-    fftw_complex* c = fft_.spectrum();
+  // b <- c2r(mult r2c(b)) in place (b fftw-aligned, padded).
+  void convolve(double* b) {
+    fft_.forward(b);
     const std::int64_t ns = g_.spectral_size();
-    const double* s = sym_.data();
+    const double* m = mult_.data();
 #pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t k = 0; k < ns; ++k) {
-      const double m = scale * s[k];
-      c[k][0] *= m;
-      c[k][1] *= m;
+    for (std::int64_t q = 0; q < ns; ++q) {
+      b[2 * q] *= m[q];
+      b[2 * q + 1] *= m[q];
     }
-    fft_.backward();
-    for_nodes(g_, threads_, [&](std::int64_t n) { out[n] = b[n]; });
+    fft_.backward(b);
   }
 
   Grid g_;
@@ -123,12 +140,35 @@ class FftOperator final : public Operator {
   double beta_ = 0;
   AlignedBuffer buf_;
   FftPair fft_;
-  std::vector<double> sym_;
+  std::vector<double> mult_;
   bool same_ = false;
   std::optional<NodeFunction> f_, h_;
-  AlignedBuffer fa_, ha_, t1_, c1_, c2_, c3_, c4_;
+  AlignedBuffer fa_, ha_;
+  AlignedBuffer conv_[4];
 };
 
+// ---- direct (meshfree) operator ---------------------------------------------------------------------------
+
+constexpr int kChunk = 256;  // nodes of a row processed together (accumulators stay in L1)
+
+// acc[i] += sum_o w[o] src[o][i], i < len: the vectorisable inner loop (AVX2/FMA clone where available).
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void stencil_chunk(double* __restrict acc,
+                                                                               const double* const* src,
+                                                                               const double* w, std::size_t no,
+                                                                               int len) {
+  for (std::size_t o = 0; o < no; ++o) {
+    const double* __restrict s = src[o];
+    const double wo = w[o];
+#pragma omp simd
+    for (int i = 0; i < len; ++i) acc[i] += wo * s[i];
+  }
+}
+
+// The one-point quadrature of eq. 28 with the family precomputed once as the paper's meshfree code does:
+// offsets (dx, dy, dz) with mu != 0 (the node itself excluded) and their weights mu dV. Per apply: one pass
+// builds x-halo copies of the arrays (periodic wrap, so that the inner loop is contiguous), then for each
+// row chunk and family offset one contiguous multiply-add. Linear: Lu = nu (sum_o w_o u_{n+o} - W u_n),
+// W = sum_o w_o. Nonlinear (eq. 13): the bond (u_m - u_n)(f_n h_m + f_m h_n)/2 summed as four stencils.
 class DirectOperator final : public Operator {
  public:
   DirectOperator(const Grid& g, const Kernel& k, double nu, std::optional<NonlinearSpec> nl, int threads)
@@ -139,11 +179,18 @@ class DirectOperator final : public Operator {
       for (std::int64_t j = 0; j < g.cells[1]; ++j)
         for (std::int64_t i = 0; i < g.cells[0]; ++i) {
           double w = mu[std::size_t(g.padded_index(i, j, l))];
-          if (w == 0.0) continue;
+          if (w == 0.0 || (i == 0 && j == 0 && l == 0)) continue;
           auto off = [&](int a, std::int64_t q) { return q <= g.cells[a] / 2 ? q : q - g.cells[a]; };
           offs_.push_back({off(0, i), off(1, j), off(2, l)});
           w_.push_back(w * g.cell_volume());
+          mx_ = std::max<std::int64_t>(mx_, std::abs(offs_.back()[0]));
         }
+    wsum_ = 0;
+    for (double w : w_) wsum_ += w;
+    ex_ = g.cells[0] + 2 * mx_;
+    const std::int64_t rows = g.cells[1] * g.cells[2];
+    const int arrays = nl ? 4 : 1;
+    for (int a = 0; a < arrays; ++a) ext_[a].assign(std::size_t(ex_ * rows), 0.0);
     if (nl) {
       f_.emplace(nl->f, g, k.delta(), nu, threads);
       h_.emplace(nl->h, g, k.delta(), nu, threads);
@@ -154,47 +201,95 @@ class DirectOperator final : public Operator {
 
   double beta() const override { return beta_; }
   const Grid& grid() const override { return g_; }
+  /// Family size (offsets with mu != 0, the node itself excluded).
+  std::size_t family() const { return offs_.size(); }
 
   void apply(const double* u, double* Lu, double t) override {
+    const std::int64_t nx = g_.cells[0], ny = g_.cells[1], nz = g_.cells[2], px = g_.padded_x();
+    const bool nl = f_.has_value();
     const double* f = nullptr;
     const double* h = nullptr;
-    if (f_) {
+    if (nl) {
       f_->evaluate(u, t, fa_.data());
       h_->evaluate(u, t, ha_.data());
       f = fa_.data();
       h = ha_.data();
     }
-    const std::int64_t nx = g_.cells[0], ny = g_.cells[1], nz = g_.cells[2];
-    const std::size_t no = offs_.size();
-#pragma omp parallel for num_threads(threads_) schedule(static) collapse(2)
-    for (std::int64_t l = 0; l < nz; ++l)
-      for (std::int64_t j = 0; j < ny; ++j)
-        for (std::int64_t i = 0; i < nx; ++i) {
-          const std::int64_t n = g_.padded_index(i, j, l);
-          double s = 0;
-          for (std::size_t o = 0; o < no; ++o) {
-            const auto& d = offs_[o];
-            std::int64_t ii = (i + d[0]) % nx, jj = (j + d[1]) % ny, ll = (l + d[2]) % nz;
-            if (ii < 0) ii += nx;
-            if (jj < 0) jj += ny;
-            if (ll < 0) ll += nz;
-            const std::int64_t m = g_.padded_index(ii, jj, ll);
-            double bond = w_[o] * (u[m] - u[n]);
-            if (f) bond *= 0.5 * (f[n] * h[m] + f[m] * h[n]);
-            s += bond;
-          }
-          Lu[n] = nu_ * s;
+    // Halo copies: linear ext0 = u; nonlinear ext = (h u, h, f u, f).
+    const std::int64_t rows = ny * nz, mx = mx_, ex = ex_;
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t r = 0; r < rows; ++r) {
+      const std::int64_t b = r * px;
+      for (std::int64_t q = -mx; q < nx + mx; ++q) {
+        const std::int64_t i = ((q % nx) + nx) % nx;
+        const std::size_t e = std::size_t(r * ex + mx + q);
+        if (!nl) {
+          ext_[0][e] = u[b + i];
+        } else {
+          ext_[0][e] = h[b + i] * u[b + i];
+          ext_[1][e] = h[b + i];
+          ext_[2][e] = f[b + i] * u[b + i];
+          ext_[3][e] = f[b + i];
         }
-    zero_padding(g_, Lu);
+      }
+    }
+    const std::size_t no = offs_.size();
+    const int arrays = nl ? 4 : 1;
+#pragma omp parallel num_threads(threads_)
+    {
+      std::vector<const double*> src(no * std::size_t(arrays));
+      alignas(64) double acc[4][kChunk];
+#pragma omp for schedule(static)
+      for (std::int64_t r = 0; r < rows; ++r) {
+        const std::int64_t j = r % ny, l = r / ny;
+        for (std::size_t o = 0; o < no; ++o) {
+          const auto& d = offs_[o];
+          const std::int64_t jj = ((j + d[1]) % ny + ny) % ny, ll = ((l + d[2]) % nz + nz) % nz;
+          const std::int64_t base = (ll * ny + jj) * ex + mx + d[0];
+          for (int a = 0; a < arrays; ++a) src[std::size_t(a) * no + o] = ext_[a].data() + base;
+        }
+        const std::int64_t n0 = r * px;
+        for (std::int64_t i0 = 0; i0 < nx; i0 += kChunk) {
+          const int len = int(std::min<std::int64_t>(kChunk, nx - i0));
+          std::vector<const double*>& s = src;
+          for (int a = 0; a < arrays; ++a) {
+            std::fill(acc[a], acc[a] + len, 0.0);
+            // Shift this chunk's source pointers by i0 on the fly.
+            chunk(acc[a], s.data() + std::size_t(a) * no, no, i0, len);
+          }
+          for (int i = 0; i < len; ++i) {
+            const std::int64_t n = n0 + i0 + i;
+            if (!nl)
+              Lu[n] = nu_ * (acc[0][i] - wsum_ * u[n]);
+            else
+              Lu[n] = 0.5 * nu_ * (f[n] * acc[0][i] - f[n] * u[n] * acc[1][i] + h[n] * acc[2][i] - h[n] * u[n] * acc[3][i]);
+          }
+        }
+      }
+    }
+    zero_padding(g_, threads_, Lu);
   }
 
  private:
+  void chunk(double* acc, const double* const* src, std::size_t no, std::int64_t i0, int len) const {
+    // Block the family so that the shifted pointer table stays small and in L1.
+    constexpr std::size_t kBlock = 64;
+    const double* p[kBlock];
+    for (std::size_t o0 = 0; o0 < no; o0 += kBlock) {
+      const std::size_t nb = std::min(kBlock, no - o0);
+      for (std::size_t q = 0; q < nb; ++q) p[q] = src[o0 + q] + i0;
+      stencil_chunk(acc, p, w_.data() + o0, nb, len);
+    }
+  }
+
   Grid g_;
   double nu_;
   int threads_;
-  double beta_ = 0;
+  double beta_ = 0, wsum_ = 0;
   std::vector<std::array<std::int64_t, 3>> offs_;
   std::vector<double> w_;
+  std::int64_t mx_ = 0, ex_ = 0;
+  std::vector<double> ext_[4];
   std::optional<NodeFunction> f_, h_;
   AlignedBuffer fa_, ha_;
 };

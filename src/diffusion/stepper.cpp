@@ -1,8 +1,10 @@
-// Forward Euler and RK4 steppers with embedded constraints or volume penalization, and the fused linear EC Euler step.
+// Forward Euler and RK4 steppers over any operator (EC or VP), stability limits; the fused FFT steppers live in fft_stepper.cpp.
 #include "horizon/diffusion/stepper.hpp"
 
 #include <algorithm>
 #include <vector>
+
+#include "horizon/diffusion/fft_stepper.hpp"
 
 namespace horizon::diffusion {
 
@@ -143,95 +145,6 @@ class GenericStepper final : public Stepper {
   bool r_ready_ = false;
 };
 
-class FusedEulerEc final : public Stepper {
- public:
-  FusedEulerEc(const Grid& g, const Kernel& k, double nu, const Domain& d, Constraints& c, const NodeFunction* src,
-               double dt, int threads, Planner planner)
-      : g_(g), d_(d), c_(c), src_(src), dt_(dt), threads_(resolve_threads(threads)), work_(g.padded_size()),
-        fft_(g, work_.data(), threads, planner) {  // plans first: FFTW_MEASURE overwrites the buffer
-    beta_ = discrete_beta(g, k);
-    std::vector<double> mu = sample_kernel(g, k);
-    for (std::int64_t n = 0; n < g.padded_size(); ++n) work_[n] = mu[std::size_t(n)];
-    fft_.forward();
-    sym_.resize(std::size_t(g.spectral_size()));
-    const double scale = nu * dt * g.cell_volume() / double(g.nodes());
-    for (std::int64_t n = 0; n < g.spectral_size(); ++n) sym_[std::size_t(n)] = fft_.spectrum()[n][0] * scale;
-    a_ = 1.0 - nu * dt * beta_;
-    if (src_) dtr_ = AlignedBuffer(g.padded_size());
-  }
-
-  void initialize(double* u, double t0) override {
-    c_.set_time(t0);
-    c_.apply(u);
-    std::copy(u, u + g_.padded_size(), work_.data());
-  }
-
-  void resume(double* u) override { std::copy(u, u + g_.padded_size(), work_.data()); }
-
-  void step(double* u, std::int64_t n) override {
-    const double t = double(n) * dt_;
-    if (src_ && (src_->depends_on_time() || !r_ready_)) {
-      src_->evaluate_at(d_.omega, nullptr, t, dtr_.data());  // r on Omega only (chi removes the rest)
-      double* r = dtr_.data();
-      const std::int64_t* om = d_.omega.data();
-      const std::int64_t no = std::int64_t(d_.omega.size());
-      const double dt = dt_;
-#pragma omp parallel for num_threads(threads_) schedule(static)
-      for (std::int64_t q = 0; q < no; ++q) r[om[q]] *= dt;
-      r_ready_ = true;
-    }
-    fft_.forward();
-    fftw_complex* s = fft_.spectrum();
-    const double* sym = sym_.data();
-    const std::int64_t ns = g_.spectral_size();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t k = 0; k < ns; ++k) {
-      s[k][0] *= sym[k];
-      s[k][1] *= sym[k];
-    }
-    fft_.backward();
-    // The fused pass (eq. 45 on Omega, 0 elsewhere; the next FFT input written at the same time).
-    double* w = work_.data();
-    const double* chi = d_.chi.data();
-    const double* r = src_ ? dtr_.data() : nullptr;
-    const double a = a_;
-    const std::int64_t nx = g_.cells[0], rows = g_.cells[1] * g_.cells[2], px = g_.padded_x();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t row = 0; row < rows; ++row) {
-      const std::int64_t base = row * px;
-      if (r) {
-        for (std::int64_t i = base; i < base + nx; ++i) {
-          const double v = chi[i] * (a * u[i] + w[i] + r[i]);
-          u[i] = v;
-          w[i] = v;
-        }
-      } else {
-        for (std::int64_t i = base; i < base + nx; ++i) {
-          const double v = chi[i] * (a * u[i] + w[i]);
-          u[i] = v;
-          w[i] = v;
-        }
-      }
-    }
-    c_.set_time(t + dt_);
-    c_.apply(u, w);
-  }
-
- private:
-  const Grid& g_;
-  const Domain& d_;
-  Constraints& c_;
-  const NodeFunction* src_;
-  double dt_;
-  int threads_;
-  AlignedBuffer work_;
-  FftPair fft_;
-  std::vector<double> sym_;
-  double beta_ = 0, a_ = 1;
-  AlignedBuffer dtr_;
-  bool r_ready_ = false;
-};
-
 }  // namespace
 
 std::unique_ptr<Stepper> make_stepper(const Grid& g, Operator& op, const Domain& d, Constraints& c,
@@ -242,7 +155,11 @@ std::unique_ptr<Stepper> make_stepper(const Grid& g, Operator& op, const Domain&
 std::unique_ptr<Stepper> make_fused_euler_ec(const Grid& g, const Kernel& k, double nu, const Domain& d,
                                              Constraints& c, const NodeFunction* source, double dt, int threads,
                                              Planner planner) {
-  return std::make_unique<FusedEulerEc>(g, k, nu, d, c, source, dt, threads, planner);
+  FftStepperConfig cfg;
+  cfg.dt = dt;
+  cfg.threads = threads;
+  cfg.planner = planner;
+  return make_fft_linear_stepper(g, k, nu, d, c, source, cfg);
 }
 
 }  // namespace horizon::diffusion

@@ -11,6 +11,7 @@
 
 #include "horizon/core/errors.hpp"
 #include "horizon/core/output.hpp"
+#include "horizon/core/parallel.hpp"
 
 namespace horizon::io {
 namespace fs = std::filesystem;
@@ -98,6 +99,9 @@ struct FieldSeriesWriter::Impl {
   fs::path xmf_path;
   H5Id file{H5I_INVALID_HID, H5Fclose};
   std::vector<Step> steps;
+  // MPI path: this rank's planes of the slowest axis (slab_count < 0: the whole grid, serial writes).
+  bool parallel = false, root = true;
+  std::int64_t slab_start = 0, slab_count = -1;
 
   /// HDF5 dataset dims, slowest first: {Nz,Ny,Nx}, {Ny,Nx} or {Nx}.
   std::vector<hsize_t> dims() const {
@@ -106,6 +110,7 @@ struct FieldSeriesWriter::Impl {
     return d;
   }
   std::string xmf() const;
+  void check() const;
 };
 
 std::string FieldSeriesWriter::Impl::xmf() const {
@@ -169,15 +174,7 @@ FieldSeriesWriter::FieldSeriesWriter(fs::path dir, std::string base, const diffu
   m.grid = grid;
   m.h5_path = m.dir / (m.base + ".h5");
   m.xmf_path = m.dir / (m.base + ".xmf");
-  if (m.base.empty() || m.base.find('/') != std::string::npos)
-    throw RuntimeError(fmt::format("field series in {}: invalid base name '{}'", m.dir.string(), m.base));
-  if (grid.dim < 1 || grid.dim > 3)
-    throw RuntimeError(fmt::format("{}: field series needs a 1D, 2D or 3D grid, got dim = {}", m.h5_path.string(),
-                                   grid.dim));
-  for (int a = 0; a < grid.dim; ++a)
-    if (grid.cells[a] < 1)
-      throw RuntimeError(fmt::format("{}: grid axis {} has {} cells", m.h5_path.string(), a, grid.cells[a]));
-
+  m.check();
   std::error_code ec;
   fs::create_directories(m.dir, ec);
   if (ec) throw RuntimeError(fmt::format("cannot create directory {}: {}", m.dir.string(), ec.message()));
@@ -188,6 +185,51 @@ FieldSeriesWriter::FieldSeriesWriter(fs::path dir, std::string base, const diffu
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   m.file = H5Id(H5Fcreate(m.h5_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
   if (!m.file.valid()) fail(m.h5_path, "cannot create HDF5 file");
+}
+
+#ifdef HORIZON_WITH_MPI
+FieldSeriesWriter::FieldSeriesWriter(fs::path dir, std::string base, const diffusion::Grid& grid, MPI_Comm comm,
+                                     std::int64_t slab_start, std::int64_t slab_count)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.dir = std::move(dir);
+  m.base = std::move(base);
+  m.grid = grid;
+  m.h5_path = m.dir / (m.base + ".h5");
+  m.xmf_path = m.dir / (m.base + ".xmf");
+  m.parallel = true;
+  m.slab_start = slab_start;
+  m.slab_count = slab_count;
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  m.root = rank == 0;
+  m.check();
+  std::string error;  // rank 0 prepares the directory, every rank learns the outcome
+  if (m.root) {
+    std::error_code ec;
+    fs::create_directories(m.dir, ec);
+    if (ec) error = fmt::format("cannot create directory {}: {}", m.dir.string(), ec.message());
+    if (error.empty()) fs::remove(m.xmf_path, ec);
+    if (error.empty() && ec) error = fmt::format("cannot remove stale {}: {}", m.xmf_path.string(), ec.message());
+  }
+  parallel::agree_on_root_status(error);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  if (H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL) < 0) fail(m.h5_path, "cannot set up MPI-IO");
+  m.file = H5Id(H5Fcreate(m.h5_path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+  if (!m.file.valid()) fail(m.h5_path, "cannot create HDF5 file (parallel)");
+}
+#endif
+
+void FieldSeriesWriter::Impl::check() const {
+  if (base.empty() || base.find('/') != std::string::npos)
+    throw RuntimeError(fmt::format("field series in {}: invalid base name '{}'", dir.string(), base));
+  if (grid.dim < 1 || grid.dim > 3)
+    throw RuntimeError(fmt::format("{}: field series needs a 1D, 2D or 3D grid, got dim = {}", h5_path.string(),
+                                   grid.dim));
+  for (int a = 0; a < grid.dim; ++a)
+    if (grid.cells[a] < 1)
+      throw RuntimeError(fmt::format("{}: grid axis {} has {} cells", h5_path.string(), a, grid.cells[a]));
 }
 
 FieldSeriesWriter::~FieldSeriesWriter() = default;
@@ -223,11 +265,33 @@ void FieldSeriesWriter::write(double time, const std::vector<FieldView>& fields)
     const std::vector<hsize_t> dims = m.dims();
     H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
     std::vector<double> packed;
-    const std::int64_t rows = c[1] * c[2];
+    // Rows held here: all of them, or (MPI) the slab's planes of the slowest axis.
+    const std::int64_t planes = m.slab_count < 0 ? c[m.grid.dim - 1] : m.slab_count;
+    const std::int64_t rows = m.grid.dim == 3 ? c[1] * planes : m.grid.dim == 2 ? planes : 1;
+    // The slab's hyperslab of the dataset (MPI path): file and memory selections, collective transfer.
+    H5Id fsel(H5I_INVALID_HID, H5Sclose), msel(H5I_INVALID_HID, H5Sclose), dxpl(H5I_INVALID_HID, H5Pclose);
+    if (m.parallel) {
+      fsel = H5Id(H5Scopy(space.get()), H5Sclose);
+      const hsize_t n_here = static_cast<hsize_t>(rows * c[0]);
+      msel = H5Id(H5Screate_simple(1, &n_here, nullptr), H5Sclose);
+      std::vector<hsize_t> start(dims.size(), 0), count = dims;
+      start[0] = static_cast<hsize_t>(m.slab_start);
+      count[0] = static_cast<hsize_t>(planes);
+      if (rows == 0) {
+        H5Sselect_none(fsel.get());
+        H5Sselect_none(msel.get());
+      } else if (H5Sselect_hyperslab(fsel.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) < 0) {
+        fail(f, "cannot select the slab's hyperslab");
+      }
+#ifdef HORIZON_WITH_MPI
+      dxpl = H5Id(H5Pcreate(H5P_DATASET_XFER), H5Pclose);
+      H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE);
+#endif
+    }
     for (const FieldView& v : fields) {
       const double* src = v.data;
       if (v.row != c[0]) {  // pack padded rows
-        packed.resize(static_cast<std::size_t>(m.grid.nodes()));
+        packed.resize(static_cast<std::size_t>(std::max<std::int64_t>(rows * c[0], 1)));
         for (std::int64_t r = 0; r < rows; ++r)
           std::copy_n(v.data + r * v.row, c[0], packed.data() + r * c[0]);
         src = packed.data();
@@ -235,8 +299,10 @@ void FieldSeriesWriter::write(double time, const std::vector<FieldView>& fields)
       H5Id ds(H5Dcreate2(group.get(), v.name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
                          H5P_DEFAULT),
               H5Dclose);
-      if (!ds.valid() || H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, src) < 0)
-        fail(f, fmt::format("cannot write dataset /{}/{}", step.group, v.name));
+      const herr_t wr = !ds.valid() ? -1
+                        : m.parallel ? H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, msel.get(), fsel.get(), dxpl.get(), src)
+                                     : H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, src);
+      if (wr < 0) fail(f, fmt::format("cannot write dataset /{}/{}", step.group, v.name));
       step.fields.push_back(v.name);
     }
     group.reset();
@@ -250,7 +316,7 @@ void FieldSeriesWriter::write(double time, const std::vector<FieldView>& fields)
   // The group is written and flushed: count it even if the index write below fails, so the next
   // successful write lists it.
   m.steps.push_back(std::move(step));
-  write_file_atomic(m.xmf_path, m.xmf());
+  if (m.root) write_file_atomic(m.xmf_path, m.xmf());
 }
 
 }  // namespace horizon::io

@@ -13,7 +13,8 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 
 /// An output directory held for the lifetime of the object: creates it, takes `.horizon.lock`
 /// (holding this process's PID) and refuses a directory that another live Horizon process holds,
-/// or one that holds a finished run's summary.json unless `force`.
+/// or one that holds a finished run's summary.json unless `force`. In an MPI job only rank 0 locks the
+/// directory and writes through write()/write_json(); on the other ranks they do nothing.
 class OutputDir {
  public:
   OutputDir(std::filesystem::path dir, bool force);
@@ -27,6 +28,7 @@ class OutputDir {
   void write_json(const std::string& name, const nlohmann::json& j) const;
 
  private:
+  void acquire(bool force);
   std::filesystem::path dir_;
   std::filesystem::path lock_;
 };

@@ -34,6 +34,9 @@ struct BoundarySpec {
   std::optional<Expression> volume;
   std::vector<Face> outer;
   std::vector<std::vector<Face>> cutout_faces;  ///< one list per DomainSpec::cutouts entry
+  /// Per cutout (empty or one per DomainSpec::cutouts entry): a volume constraint g(x,t) on the Gamma nodes inside
+  /// that cutout, instead of face conditions (the way to constrain a sphere cutout next to local outer faces).
+  std::vector<std::optional<Expression>> cutout_volume;
   Mirror mirror = Mirror::interpolate;
 };
 
@@ -55,6 +58,17 @@ class Constraints {
   std::size_t gamma_size() const { return gamma_.size(); }
   /// Largest number of Omega nodes one Gamma value depends on.
   std::size_t max_terms() const;
+  /// The maps as flat arrays (device backends upload them once): Gamma node gamma_nodes()[k] takes
+  /// offsets()[k] + sum over q in [term_ptr()[k], term_ptr()[k+1]) of term_weight()[q] u[term_index()[q]];
+  /// gap_nodes() take 0. offsets() holds the data of the last set_time.
+  const std::vector<std::int64_t>& gamma_nodes() const { return gamma_; }
+  const std::vector<std::int64_t>& gap_nodes() const { return gap_; }
+  const std::vector<std::int64_t>& term_ptr() const { return ptr_; }
+  const std::vector<std::int64_t>& term_index() const { return idx_; }
+  const std::vector<double>& term_weight() const { return w_; }
+  const std::vector<double>& offsets() const { return c_; }
+  /// Do the boundary data depend on t (set_time re-evaluates them every call)?
+  bool depends_on_time() const { return time_dep_; }
 
  private:
   Grid g_;

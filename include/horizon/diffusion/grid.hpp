@@ -18,6 +18,9 @@ struct Grid {
   std::array<std::int64_t, 3> cells{1, 1, 1};
   std::array<double, 3> lo{0, 0, 0};
   std::array<double, 3> spacing{1, 1, 1};
+  /// Global index of this grid's node 0 on each axis: 0 for the whole box; a slab of it (MPI backend) keeps the
+  /// box's lo and counts from its first plane, so that its coordinates are bit for bit the whole grid's.
+  std::array<std::int64_t, 3> first{0, 0, 0};
 
   /// Number of real nodes N = N_x N_y N_z.
   std::int64_t nodes() const { return cells[0] * cells[1] * cells[2]; }
@@ -42,7 +45,7 @@ struct Grid {
     return (l * cells[1] + j) * cells[0] + i;
   }
   /// Coordinate of node index i along axis a.
-  double coord(int a, std::int64_t i) const { return lo[a] + double(i) * spacing[a]; }
+  double coord(int a, std::int64_t i) const { return lo[a] + double(first[a] + i) * spacing[a]; }
 };
 
 }  // namespace horizon::diffusion

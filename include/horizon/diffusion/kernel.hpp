@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "horizon/core/expression.hpp"
+#include "horizon/diffusion/fft.hpp"
 #include "horizon/diffusion/grid.hpp"
 
 namespace horizon::diffusion {
@@ -39,6 +40,9 @@ double periodic_offset(const Grid& g, int a, std::int64_t i);
 /// (padded_size() doubles, padding zero). This is mu^N of eq. 27 shifted to the FFT origin (App. C's mu^s).
 std::vector<double> sample_kernel(const Grid& g, const Kernel& k);
 
+/// sample_kernel written into mu (padded_size() doubles, padding set to 0) instead of a new vector.
+void sample_kernel_into(const Grid& g, const Kernel& k, double* mu);
+
 /// beta^N of eq. 31: sum over all nodes of mu(x_i) * Delta V (the same one-point quadrature as the convolution).
 double discrete_beta(const Grid& g, const Kernel& k);
 
@@ -46,5 +50,10 @@ double discrete_beta(const Grid& g, const Kernel& k);
 /// coefficient ((N_x/2+1) N_y N_z, FFTW's r2c order). Units of beta. Eigenvalues of the discrete periodic
 /// operator are nu (mu_hat_k - beta^N).
 std::vector<double> kernel_symbol(const Grid& g, const Kernel& k);
+
+/// kernel_symbol computed in `buffer` (padded_size() doubles, fftw-aligned like fft's plan buffer) with an
+/// existing double plan pair of this grid: on return buffer[0 .. spectral_size()) holds Delta V * DFT(mu^N)
+/// (the rest is overwritten). No extra N-sized allocation.
+void kernel_symbol_into(const Grid& g, const Kernel& k, double* buffer, BasicFftPair<double>& fft);
 
 }  // namespace horizon::diffusion

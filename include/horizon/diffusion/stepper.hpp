@@ -50,9 +50,9 @@ struct StepperConfig {
 std::unique_ptr<Stepper> make_stepper(const Grid& g, Operator& op, const Domain& d, Constraints& c,
                                       const NodeFunction* source, const StepperConfig& cfg);
 
-/// The fast path for the linear operator with EC and forward Euler: one r2c, a real pre-scaled symbol
-/// (nu dt dV mu_hat / N), one c2r, then ONE fused pass over the nodes (update, mask, next FFT input),
-/// then the O(|Gamma|) constraint pass.
+/// The fast path for the linear operator with EC and forward Euler in double (make_fft_linear_stepper of
+/// fft_stepper.hpp with its defaults): r2c in place on u, one pass over the half spectrum by the real symbol
+/// (1 - nu dt beta^N + nu dt dV mu_hat)/N, c2r in place, then the O(|Gamma|) constraint pass.
 std::unique_ptr<Stepper> make_fused_euler_ec(const Grid& g, const Kernel& k, double nu, const Domain& d,
                                              Constraints& c, const NodeFunction* source, double dt, int threads,
                                              Planner planner);

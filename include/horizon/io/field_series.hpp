@@ -7,6 +7,10 @@
 
 #include "horizon/diffusion/grid.hpp"
 
+#ifdef HORIZON_WITH_MPI
+#include <mpi.h>
+#endif
+
 namespace horizon::io {
 
 /// One named field on the grid, in the grid's x-fastest layout with rows of `row` elements
@@ -24,6 +28,14 @@ struct FieldView {
 class FieldSeriesWriter {
  public:
   FieldSeriesWriter(std::filesystem::path dir, std::string base, const diffusion::Grid& grid);
+#ifdef HORIZON_WITH_MPI
+  /// Collective over `comm`: the same files, written with parallel HDF5 (MPI-IO). Each rank holds the planes
+  /// [slab_start, slab_start + slab_count) of the slowest axis and passes only those to write() (views of the
+  /// slab, rows of `row` elements); the datasets are written collectively, one hyperslab per rank, and rank 0
+  /// writes the .xmf index.
+  FieldSeriesWriter(std::filesystem::path dir, std::string base, const diffusion::Grid& grid, MPI_Comm comm,
+                    std::int64_t slab_start, std::int64_t slab_count);
+#endif
   ~FieldSeriesWriter();
   FieldSeriesWriter(const FieldSeriesWriter&) = delete;
   FieldSeriesWriter& operator=(const FieldSeriesWriter&) = delete;

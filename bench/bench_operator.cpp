@@ -1,0 +1,128 @@
+// Google Benchmark micro-benchmarks of the FCBM operator pieces: FFT pair, spectral pass, fused steps, direct operator, constraints.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include "horizon/diffusion/constraints.hpp"
+#include "horizon/diffusion/domain.hpp"
+#include "horizon/diffusion/fft_stepper.hpp"
+#include "horizon/diffusion/operator.hpp"
+#include "horizon/diffusion/stepper.hpp"
+
+using namespace horizon::diffusion;
+
+namespace {
+
+Grid cube(std::int64_t n) {
+  Grid g;
+  g.dim = 3;
+  for (int a = 0; a < 3; ++a) {
+    g.cells[a] = n;
+    g.lo[a] = -1.1;
+    g.spacing[a] = 2.2 / double(n);
+  }
+  return g;
+}
+
+// The paper's cube (Section 5.3) without the cutout, volume constraint 0: the constraint pass at its real size.
+struct Cube {
+  Grid g;
+  DomainSpec ds;
+  Kernel k{KernelType::inverse_square, 0.1};
+  Domain d;
+  std::unique_ptr<Constraints> c;
+  explicit Cube(std::int64_t n, int threads) : g(cube(n)) {
+    for (int a = 0; a < 3; ++a) ds.omega_lo[a] = -1, ds.omega_hi[a] = 1;
+    BoundarySpec bs;
+    bs.volume = horizon::Expression("0", node_variables());
+    d = build_domain(g, ds, 0.1, threads);
+    c = std::make_unique<Constraints>(g, ds, d, bs, 0.1, 10.0, threads);
+  }
+};
+
+template <class T>
+void BM_FftPair(benchmark::State& st) {
+  Grid g = cube(st.range(0));
+  const int th = int(st.range(1));
+  BasicAlignedBuffer<T> b(g.padded_size());
+  BasicFftPair<T> p(g, b.data(), th, Planner::measure);
+  for (auto _ : st) {
+    p.forward();
+    p.backward();
+    benchmark::DoNotOptimize(b.data());
+  }
+  st.SetItemsProcessed(st.iterations() * g.nodes());
+}
+
+void BM_SpectralMultiply(benchmark::State& st) {
+  Grid g = cube(st.range(0));
+  AlignedBuffer b(g.padded_size());
+  std::vector<double> m(std::size_t(g.spectral_size()), 0.999);
+  for (auto _ : st) {
+    for (std::int64_t q = 0; q < g.spectral_size(); ++q) {
+      b[2 * q] *= m[std::size_t(q)];
+      b[2 * q + 1] *= m[std::size_t(q)];
+    }
+    benchmark::ClobberMemory();
+  }
+  st.SetBytesProcessed(st.iterations() * g.spectral_size() * 40);  // 16 B read + 16 B written + 8 B symbol
+}
+
+void BM_ConstraintsApply(benchmark::State& st) {
+  Cube c(st.range(0), int(st.range(1)));
+  AlignedBuffer u(c.g.padded_size());
+  c.c->set_time(0);
+  for (auto _ : st) {
+    c.c->apply(u.data());
+    benchmark::ClobberMemory();
+  }
+  st.counters["gamma"] = double(c.c->gamma_size());
+}
+
+void BM_FusedStep(benchmark::State& st) {
+  Cube c(st.range(0), int(st.range(1)));
+  FftStepperConfig cfg;
+  cfg.dt = 5.5e-5;
+  cfg.threads = int(st.range(1));
+  cfg.precision = st.range(2) ? Precision::f32 : Precision::f64;
+  cfg.integrator = st.range(3) ? Integrator::rk4 : Integrator::euler;
+  if (cfg.integrator == Integrator::rk4) cfg.dt = 5e-5;
+  auto s = make_fft_linear_stepper(c.g, c.k, 10.0, c.d, *c.c, nullptr, cfg);
+  AlignedBuffer u(c.g.padded_size());
+  s->initialize(u.data(), 0);
+  std::int64_t n = 0;
+  for (auto _ : st) s->step(u.data(), n++);
+  st.SetItemsProcessed(st.iterations() * c.g.nodes());
+}
+
+void BM_DirectApply(benchmark::State& st) {
+  Grid g = cube(st.range(0));
+  Kernel k(KernelType::inverse_square, 0.1);
+  auto op = make_direct_operator(g, k, 10.0, std::nullopt, int(st.range(1)));
+  AlignedBuffer u(g.padded_size()), lu(g.padded_size());
+  for (auto _ : st) op->apply(u.data(), lu.data(), 0);
+  st.SetItemsProcessed(st.iterations() * g.nodes());
+}
+
+void BM_FftOperatorApply(benchmark::State& st) {
+  Grid g = cube(st.range(0));
+  Kernel k(KernelType::inverse_square, 0.1);
+  auto op = make_fft_operator(g, k, 10.0, std::nullopt, int(st.range(1)), Planner::measure);
+  AlignedBuffer u(g.padded_size()), lu(g.padded_size());
+  for (auto _ : st) op->apply(u.data(), lu.data(), 0);
+  st.SetItemsProcessed(st.iterations() * g.nodes());
+}
+
+}  // namespace
+
+// Arguments: cells per axis, threads [, float?, rk4?]. Sizes keep `make bench` short.
+BENCHMARK(BM_FftPair<double>)->Args({64, 1})->Args({128, 1})->Args({128, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FftPair<float>)->Args({128, 1})->Args({128, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SpectralMultiply)->Arg(128)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ConstraintsApply)->Args({128, 1})->Args({128, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FusedStep)->Args({128, 1, 0, 0})->Args({128, 2, 0, 0})->Args({128, 1, 1, 0})->Args({128, 2, 1, 0})
+    ->Args({64, 1, 0, 1})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FftOperatorApply)->Args({64, 1})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DirectApply)->Args({32, 1})->Args({64, 1})->Args({64, 2})->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();

@@ -1,0 +1,23 @@
+// Variable-step BDF2 for the linear EC system, fixed-step or adaptive with a predictor-based (Milne) error estimate.
+#pragma once
+#include <memory>
+
+#include "horizon/diffusion/implicit.hpp"
+
+namespace horizon::diffusion {
+
+/// BDF2 with step ratio w = h_n / h_{n-1}:
+///   (I - b0 h J) x^{n+1} = a1 x^n - a2 x^{n-1} + b0 h F(0, t^{n+1}),
+///   a1 = (1+w)^2/(1+2w), a2 = w^2/(1+2w), b0 = (1+w)/(1+2w)   (order 2, A- and L-stable for w = 1;
+/// zero-stable for w < 1 + sqrt 2). The first step (no history) is backward Euler (adaptive: the first two). One GMRES solve per step.
+///
+/// Adaptive (cfg.adaptive): within each macro step [n dt, (n+1) dt] steps h are chosen so that the local error
+/// estimate e = D_c/(D_c + D_p) (x^C - x^P), with x^P the quadratic extrapolation of the last three solutions and
+/// D_c = b0 h^2 (h + h_{n-1}), D_p = h (h + h_{n-1})(h + h_{n-1} + h_{n-2}) (so 2/11 (x^C - x^P) at constant h),
+/// satisfies max_i |e_i| / (atol + rtol max(|x_i^{n+1}|, |x_i^n|)) <= 1; otherwise the step is repeated smaller.
+/// h_new = h min(2, max(0.2, 0.9 err^{-1/3})). The first two steps are backward Euler with the explicit-Euler /
+/// linear predictor (e = (x^C - x^P)/2 and h/(2h + h_{n-1}) (x^C - x^P), exponent 1/2). The predictor is also
+/// GMRES's initial guess.
+std::unique_ptr<ReportingStepper> make_bdf2_stepper(EcSystem& sys, PeriodicPreconditioner& pc, const AdvancedConfig& cfg);
+
+}  // namespace horizon::diffusion

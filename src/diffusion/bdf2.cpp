@@ -1,0 +1,175 @@
+// BDF2 (variable step, optionally adaptive with a Milne-device error estimate) over the linear EC system.
+#include "horizon/diffusion/bdf2.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "horizon/core/errors.hpp"
+
+namespace horizon::diffusion {
+namespace {
+
+class Bdf2Stepper final : public ReportingStepper {
+ public:
+  Bdf2Stepper(EcSystem& sys, PeriodicPreconditioner& pc, const AdvancedConfig& cfg)
+      : sys_(sys), solver_(sys, pc, cfg.krylov), cfg_(cfg) {
+    const std::size_t n = sys.size();
+    rhs_.resize(n);
+    f_.resize(n);
+    xc_.resize(n);
+    xp_.resize(n);
+    h_next_ = cfg.dt_initial > 0 ? cfg.dt_initial : 1e-3 * cfg.dt;
+  }
+
+  void initialize(double* u, double t0) override {
+    std::vector<double> x(sys_.size());
+    sys_.gather(u, x.data());
+    sys_.expand(x.data(), t0, u);
+    hist_.clear();
+    hs_.clear();
+  }
+  void resume(double*) override {
+    hist_.clear();
+    hs_.clear();
+  }
+
+  void step(double* u, std::int64_t n) override {
+    const double T0 = double(n) * cfg_.dt, T1 = double(n + 1) * cfg_.dt;
+    if (hist_.empty()) {
+      hist_.emplace_front(sys_.size());
+      sys_.gather(u, hist_.front().data());
+    }
+    if (!cfg_.adaptive) {
+      take(T0, cfg_.dt, false);
+      accept();
+    } else {
+      double t = T0;
+      while (t < T1 - 1e-12 * cfg_.dt) {
+        double h = std::min(h_next_, cfg_.dt);
+        const double rem = T1 - t;
+        if (rem <= h * (1 + 1e-9)) h = rem;
+        else if (rem < 1.5 * h) h = 0.5 * rem;
+        while (true) {
+          double err = take(t, h, true);
+          const double p = hist_.size() >= 3 ? 3.0 : 2.0;  // error exponent: (order + 1)
+          const double fac = !std::isfinite(err) ? 0.25 : err > 0 ? 0.9 * std::pow(err, -1.0 / p) : 2.0;
+          if (err <= 1.0) {
+            accept();
+            t += h;
+            dt_min_ = std::min(dt_min_, h);
+            dt_max_ = std::max(dt_max_, h);
+            h_next_ = h * std::min(2.0, std::max(0.2, fac));
+            break;
+          }
+          ++rejected_;
+          h *= std::min(0.9, std::max(0.2, fac));
+          if (h < 1e-12 * cfg_.dt)
+            throw RuntimeError(fmt::format("adaptive BDF2: step size underflow at t = {} (h = {:.3e}, error ratio {:.3e}); "
+                                           "loosen time.rtol/atol (atol = 0 fails where u crosses 0)", t, h, err));
+        }
+      }
+    }
+    sys_.expand(hist_.front().data(), T1, u);
+  }
+
+  nlohmann::json report() const override {
+    nlohmann::json j = solver_.report();
+    j["operator_applies"] = sys_.applies();
+    j["accepted_steps"] = accepted_;
+    if (cfg_.adaptive) {
+      j["rejected_steps"] = rejected_;
+      j["dt_min"] = dt_min_;
+      j["dt_max"] = dt_max_;
+    }
+    return j;
+  }
+
+ private:
+  // Computes xc_ = x^{n+1} for the step t -> t + h (history in hist_, steps in hs_). Returns the scaled error
+  // estimate (adaptive) or 0.
+  double take(double t, double h, bool estimate) {
+    const std::size_t n = sys_.size();
+    const std::vector<double>& x0 = hist_[0];
+    const bool bdf2 = hist_.size() >= (cfg_.adaptive ? 3u : 2u);
+    double a1 = 1, a2 = 0, b0 = 1;
+    if (bdf2) {
+      const double w = h / hs_[0];
+      a1 = (1 + w) * (1 + w) / (1 + 2 * w);
+      a2 = w * w / (1 + 2 * w);
+      b0 = (1 + w) / (1 + 2 * w);
+    }
+    sys_.forcing(t + h, f_.data());
+    for (std::size_t i = 0; i < n; ++i) rhs_[i] = a1 * x0[i] + b0 * h * f_[i];
+    if (bdf2)
+      for (std::size_t i = 0; i < n; ++i) rhs_[i] -= a2 * hist_[1][i];
+    // Predictor (initial guess and error estimate).
+    double cp = 0.5;  // D_c / (D_c + D_p)
+    if (bdf2 && hist_.size() >= 3) {
+      // Quadratic extrapolation through (t_n, x0), (t_n - h1, x1), (t_n - h1 - h2, x2) to t_n + h.
+      const double h1 = hs_[0], h2 = hs_[1];
+      const double s0 = 0, s1 = -h1, s2 = -h1 - h2, s = h;
+      const double l0 = (s - s1) * (s - s2) / ((s0 - s1) * (s0 - s2));
+      const double l1 = (s - s0) * (s - s2) / ((s1 - s0) * (s1 - s2));
+      const double l2 = (s - s0) * (s - s1) / ((s2 - s0) * (s2 - s1));
+      for (std::size_t i = 0; i < n; ++i) xp_[i] = l0 * x0[i] + l1 * hist_[1][i] + l2 * hist_[2][i];
+      const double dc = b0 * h * h * (h + h1), dp = h * (h + h1) * (h + h1 + h2);
+      cp = dc / (dc + dp);
+    } else if (hist_.size() == 2) {
+      const double w = h / hs_[0];
+      for (std::size_t i = 0; i < n; ++i) xp_[i] = x0[i] + w * (x0[i] - hist_[1][i]);
+      cp = bdf2 ? 0.0 : h / (2 * h + hs_[0]);  // BE with the linear predictor (fixed-step BDF2: no estimate)
+    } else {
+      sys_.rhs(x0.data(), t, f_.data());
+      for (std::size_t i = 0; i < n; ++i) xp_[i] = x0[i] + h * f_[i];
+      cp = 0.5;
+    }
+    std::copy(xp_.begin(), xp_.end(), xc_.begin());
+    KrylovResult r = solver_.solve(1.0, b0 * h, rhs_.data(), xc_.data(), !estimate);
+    pending_h_ = h;
+    if (!estimate) return 0.0;
+    if (!r.converged) return std::numeric_limits<double>::infinity();
+    double err = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double sc = cfg_.atol + cfg_.rtol * std::max(std::abs(xc_[i]), std::abs(x0[i]));
+      err = std::max(err, std::abs(cp * (xc_[i] - xp_[i])) / sc);
+    }
+    return err;
+  }
+
+  void accept() {
+    if (hist_.size() >= 3) {
+      std::vector<double> old = std::move(hist_.back());
+      hist_.pop_back();
+      old.swap(xc_);
+      hist_.push_front(std::move(old));
+      xc_.resize(sys_.size());
+    } else {
+      hist_.push_front(xc_);
+    }
+    hs_.push_front(pending_h_);
+    if (hs_.size() > 2) hs_.pop_back();
+    ++accepted_;
+  }
+
+  EcSystem& sys_;
+  ShiftedSolver solver_;
+  AdvancedConfig cfg_;
+  std::deque<std::vector<double>> hist_;  // x^n, x^{n-1}, x^{n-2}
+  std::deque<double> hs_;                 // h_{n-1}, h_{n-2} (the steps that produced hist_[0], hist_[1])
+  std::vector<double> rhs_, f_, xc_, xp_;
+  double h_next_ = 0, pending_h_ = 0;
+  double dt_min_ = std::numeric_limits<double>::infinity(), dt_max_ = 0;
+  long long accepted_ = 0, rejected_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<ReportingStepper> make_bdf2_stepper(EcSystem& sys, PeriodicPreconditioner& pc, const AdvancedConfig& cfg) {
+  return std::make_unique<Bdf2Stepper>(sys, pc, cfg);
+}
+
+}  // namespace horizon::diffusion

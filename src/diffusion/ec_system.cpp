@@ -1,0 +1,143 @@
+// The EC-constrained system on the Omega unknowns (right-hand side, linear part, forcing) and the periodic FFT preconditioner.
+#include "horizon/diffusion/ec_system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace horizon::diffusion {
+
+EcSystem::EcSystem(const Grid& g, Operator& op, const Domain& d, Constraints& c, const NodeFunction* source,
+                   int threads)
+    : g_(g), op_(op), d_(d), c_(c), src_(source), threads_(resolve_threads(threads)) {
+  U_ = AlignedBuffer(g.padded_size());
+  LU_ = AlignedBuffer(g.padded_size());
+  r_ = AlignedBuffer(g.padded_size());
+  g0_ = AlignedBuffer(g.padded_size());
+}
+
+void EcSystem::gather(const double* u, double* x) const {
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) x[q] = u[om[q]];
+}
+
+void EcSystem::constraints_at(double t) {
+  if (t != t_set_) {
+    c_.set_time(t);
+    t_set_ = t;
+  }
+}
+
+void EcSystem::expand(const double* x, double t, double* u) {
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) u[om[q]] = x[q];
+  constraints_at(t);
+  c_.apply(u);
+}
+
+void EcSystem::rhs_field(const double* U, double t, double* f) {
+  op_.apply(U, LU_.data(), t);
+  ++applies_;
+  gather(LU_.data(), f);
+  if (src_) {
+    if (src_->depends_on_time() ? t != t_r_ : t_r_ == -1e300) {
+      src_->evaluate_at(d_.omega, nullptr, t, r_.data());
+      t_r_ = t;
+    }
+    const std::int64_t n = std::int64_t(d_.omega.size());
+    const std::int64_t* om = d_.omega.data();
+    const double* r = r_.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t q = 0; q < n; ++q) f[q] += r[om[q]];
+  }
+}
+
+void EcSystem::rhs(const double* x, double t, double* f) {
+  expand(x, t, U_.data());
+  rhs_field(U_.data(), t, f);
+}
+
+void EcSystem::forcing(double t, double* f) {
+  std::fill(U_.data(), U_.data() + g_.padded_size(), 0.0);
+  constraints_at(t);
+  c_.apply(U_.data());
+  rhs_field(U_.data(), t, f);
+}
+
+void EcSystem::jacobian(const double* x, double* y) {
+  // Homogeneous extension: E(x, t_set) - E(0, t_set) on Gamma (the data c(t) cancels exactly in exact arithmetic).
+  if (!g0_ready_ || t_g0_ != t_set_) {
+    if (t_set_ == -1e300) constraints_at(0.0);
+    std::fill(g0_.data(), g0_.data() + g_.padded_size(), 0.0);
+    c_.apply(g0_.data());
+    t_g0_ = t_set_;
+    g0_ready_ = true;
+  }
+  double* U = U_.data();
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) U[om[q]] = x[q];
+  c_.apply(U);
+  const std::int64_t ng = std::int64_t(d_.gamma.size());
+  const std::int64_t* gm = d_.gamma.data();
+  const double* g0 = g0_.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < ng; ++q) U[gm[q]] -= g0[gm[q]];
+  op_.apply(U, LU_.data(), t_set_);
+  ++applies_;
+  gather(LU_.data(), y);
+}
+
+PeriodicPreconditioner::PeriodicPreconditioner(const Grid& g, const Kernel& k, double nu, const Domain& d,
+                                               int threads, Planner planner)
+    : g_(g), d_(d), threads_(resolve_threads(threads)), nu_(nu), buf_(g.padded_size()),
+      fft_(g, buf_.data(), threads, planner) {
+  beta_ = discrete_beta(g, k);
+  sym_ = kernel_symbol(g, k);
+  mult_.assign(sym_.size(), 1.0);
+  set_shift(1.0, 0.0);
+}
+
+void PeriodicPreconditioner::set_shift(double a, double b) {
+  const double inv_n = 1.0 / double(g_.nodes());
+  // Smallest nonzero |nu (beta - mu_hat)| (regularises the k = 0 mode of the pure operator).
+  double dmin = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 1; k < sym_.size(); ++k) {
+    double dk = nu_ * (beta_ - sym_[k]);
+    if (dk > 1e-12 * nu_ * beta_) dmin = std::min(dmin, dk);
+  }
+  if (!std::isfinite(dmin)) dmin = nu_ * beta_;
+  for (std::size_t k = 0; k < sym_.size(); ++k) {
+    double dk = nu_ * (beta_ - sym_[k]);  // >= 0: -eigenvalue of the periodic operator
+    if (a == 0.0 && (k == 0 || dk < dmin)) dk = dmin;
+    mult_[k] = inv_n / (a + b * dk);
+  }
+}
+
+void PeriodicPreconditioner::apply(const double* v, double* z) {
+  double* b = buf_.data();
+  std::fill(b, b + g_.padded_size(), 0.0);
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) b[om[q]] = v[q];
+  fft_.forward();
+  fftw_complex* s = fft_.spectrum();
+  const std::int64_t ns = g_.spectral_size();
+  const double* m = mult_.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t k = 0; k < ns; ++k) {
+    s[k][0] *= m[k];
+    s[k][1] *= m[k];
+  }
+  fft_.backward();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) z[q] = b[om[q]];
+}
+
+}  // namespace horizon::diffusion

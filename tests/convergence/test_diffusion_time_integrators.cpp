@@ -1,0 +1,247 @@
+// Temporal orders of RKL2, CN, BDF2, backward Euler (1D, 2D linear, 2D nonlinear), agreement with Euler, steady vs transient, adaptive BDF2.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "horizon/core/deck.hpp"
+#include "horizon/core/errors.hpp"
+#include "horizon/core/output.hpp"
+#include "horizon/core/problem.hpp"
+
+namespace {
+
+// One scratch directory per test process: ctest runs test cases of this binary in parallel.
+const std::string& scratch() {
+  static const std::string dir =
+      (std::filesystem::temp_directory_path() / ("horizon-tint-" + std::to_string(::getpid()))).string();
+  return dir;
+}
+
+// RKL2 stage count of the order tests: fixed, so that the error constant does not change with dt.
+std::string rkl2_stages(const std::string& integ, int s) { return integ == "rkl2" && s > 0 ? ", stages: " + std::to_string(s) : ""; }
+int g_stages = 0;
+
+// Section 5.1 problem (1D, Dirichlet faces by fictitious nodes), N = 192 so that m = 1.6.
+std::string deck1d(const std::string& integ, double dt, double t_final, const std::string& extra = "") {
+  return "problem: diffusion\ndiffusivity: 0.2\nhorizon: 0.2\nkernel: {type: conic, c: 12/delta^3}\n"
+         "domain:\n  omega: {lo: [-1], hi: [1]}\n  box: {lo: [-1.2], hi: [1.2]}\n"
+         "boundary:\n  x-: {type: dirichlet, value: -1}\n  x+: {type: dirichlet, value: 1}\n"
+         "discretization: {cells: [192], planner: estimate}\n"
+         "time: {dt: " + std::to_string(dt) + ", t_final: " + std::to_string(t_final) + ", integrator: " + integ +
+         ", force_dt: true" + rkl2_stages(integ, g_stages) + "}\nsolver: {tol: 1e-12}\ninitial: x + sin(pi*x)\n"
+         "source: nu*(24/(delta^4*pi^2)*(cos(pi*delta)-1) + 12/delta^2 - 1)*exp(-nu*t)*sin(pi*x)\n"
+         "probes: [[-0.7], [-0.3], [0.1], [0.55], [0.8], [0.97]]\n"
+         "output: {dir: " + scratch() + ", fields: false}\n" + extra;
+}
+
+// 2D linear, local Dirichlet faces (one time-dependent) and a time-dependent source: nonsymmetric EC operator.
+std::string deck2d(const std::string& integ, double dt, double t_final) {
+  return "problem: diffusion\ndiffusivity: 1\nhorizon: 0.25\nkernel: {type: conic, c: 12/(pi*delta^4)}\n"
+         "domain:\n  omega: {lo: [-1, -1], hi: [1, 1]}\n"
+         "boundary:\n  x-: {type: dirichlet, value: sin(2*t)}\n  x+: {type: dirichlet, value: 0}\n"
+         "  y-: {type: neumann, value: 0}\n  y+: {type: dirichlet, value: 0.5*y*x}\n"
+         "discretization: {cells: [40, 40], planner: estimate}\n"
+         "time: {dt: " + std::to_string(dt) + ", t_final: " + std::to_string(t_final) + ", integrator: " + integ +
+         ", force_dt: true" + rkl2_stages(integ, g_stages) + "}\nsolver: {tol: 1e-12}\ninitial: 0.25*(1+x)*x*(y+1)\n"
+         "source: cos(3*t)*(1-x^2)*exp(y)\n"
+         "probes: [[-0.6, 0.2], [0.1, -0.5], [0.5, 0.5], [0.9, 0.9]]\n"
+         "output: {dir: " + scratch() + ", fields: false}\n";
+}
+
+// Section 5.2 problem (2D nonlinear, volume constraint), coarse.
+std::string deck2dnl(const std::string& integ, double dt, double t_final) {
+  return "problem: diffusion\ndiffusivity: 1\nhorizon: 0.4\nkernel: {type: conic, c: 0.2}\nnonlinear: {f: u, h: u}\n"
+         "domain:\n  omega: {lo: [-1, -1], hi: [1, 1]}\n  box: {lo: [-1.4, -1.4], hi: [1.4, 1.4]}\n  gamma: complement\n"
+         "boundary: {volume: exp(-0.2*t)*(1-x^2)*(1-y^2)}\n"
+         "discretization: {cells: [32, 32], planner: estimate}\n"
+         "time: {dt: " + std::to_string(dt) + ", t_final: " + std::to_string(t_final) + ", integrator: " + integ +
+         ", force_dt: true" + rkl2_stages(integ, g_stages) + "}\ninitial: (1-x^2)*(1-y^2)\n"
+         "source: -0.2*exp(-0.2*t)*(1-x^2)*(1-y^2)\n"
+         "probes: [[0, 0], [0.5, 0.5], [-0.3, 0.8]]\n"
+         "output: {dir: " + scratch() + ", fields: false}\n";
+}
+
+nlohmann::json run(const std::string& text) {
+  auto p = horizon::make_problem(horizon::Deck::from_string(text));
+  std::filesystem::remove_all(scratch());
+  horizon::OutputDir out(p->output_dir(), true);
+  horizon::RunOptions o;
+  o.quiet = true;
+  o.threads = 1;
+  return p->run(out, o);
+}
+
+double probe_diff(const nlohmann::json& a, const nlohmann::json& b) {
+  double d = 0;
+  for (std::size_t i = 0; i < a["probes"].size(); ++i)
+    d = std::max(d, std::abs(a["probes"][i]["u"].get<double>() - b["probes"][i]["u"].get<double>()));
+  return d;
+}
+
+// Errors at dt, dt/2, dt/4 against `ref`; returns the two observed rates.
+template <class Deck>
+std::pair<double, double> rates(Deck deck, const std::string& integ, double dt, double t, const nlohmann::json& ref) {
+  std::vector<double> e;
+  for (double h : {dt, dt / 2, dt / 4}) e.push_back(probe_diff(run(deck(integ, h, t)), ref));
+  double r1 = std::log2(e[0] / e[1]), r2 = std::log2(e[1] / e[2]);
+  std::printf("%-15s dt %.4g: errors %.3e %.3e %.3e rates %.3f %.3f\n", integ.c_str(), dt, e[0], e[1], e[2], r1, r2);
+  return {r1, r2};
+}
+
+}  // namespace
+
+// Time orders on the 1D problem against an RK4 reference at a tiny dt on the same grid (spatial error removed).
+TEST(DiffusionTimeIntegrators, Orders1D) {
+  auto d = [](const std::string& i, double dt, double t) { return deck1d(i, dt, t); };
+  auto ref = run(deck1d("rk4", 0.001, 1.0));
+  g_stages = 6;  // stable for dt <= 0.1 here (4 needed at dt = 0.1)
+  for (const char* integ : {"rkl2", "cn", "bdf2"}) {
+    auto [r1, r2] = rates(d, integ, 0.1, 1.0, ref);
+    EXPECT_NEAR(r1, 2.0, 0.25) << integ;
+    EXPECT_NEAR(r2, 2.0, 0.2) << integ;
+  }
+  g_stages = 0;
+  auto [b1, b2] = rates(d, "backward_euler", 0.05, 1.0, ref);
+  EXPECT_NEAR(b1, 1.0, 0.15);
+  EXPECT_NEAR(b2, 1.0, 0.1);
+}
+
+TEST(DiffusionTimeIntegrators, Orders2DLinear) {
+  auto ref = run(deck2d("rk4", 0.0005, 0.5));
+  g_stages = 5;  // 4 needed at dt = 0.05
+  for (const char* integ : {"rkl2", "cn", "bdf2"}) {
+    auto [r1, r2] = rates(deck2d, integ, 0.05, 0.5, ref);
+    EXPECT_NEAR(r1, 2.0, 0.3) << integ;
+    EXPECT_NEAR(r2, 2.0, 0.2) << integ;
+  }
+  g_stages = 0;
+  auto [b1, b2] = rates(deck2d, "backward_euler", 0.025, 0.5, ref);
+  EXPECT_NEAR(b1, 1.0, 0.15);
+  EXPECT_NEAR(b2, 1.0, 0.1);
+}
+
+// RKL2 on the nonlinear kernel (eq. 12-13, f = h = u): second order.
+TEST(DiffusionTimeIntegrators, Rkl2Order2DNonlinear) {
+  auto ref = run(deck2dnl("rk4", 0.01, 2.0));
+  auto [r1, r2] = rates(deck2dnl, "rkl2", 0.5, 2.0, ref);
+  EXPECT_NEAR(r1, 2.0, 0.25);
+  EXPECT_NEAR(r2, 2.0, 0.2);
+}
+
+// Each new integrator approaches forward Euler as dt -> 0 (difference O(dt), Euler's error).
+TEST(DiffusionTimeIntegrators, AgreeWithEulerAtSmallDt) {
+  for (const char* integ : {"rkl2", "cn", "bdf2", "backward_euler"}) {
+    double d1 = probe_diff(run(deck1d(integ, 0.004, 0.5)), run(deck1d("euler", 0.004, 0.5)));
+    double d2 = probe_diff(run(deck1d(integ, 0.002, 0.5)), run(deck1d("euler", 0.002, 0.5)));
+    std::printf("%-15s |u - u_euler| dt 0.004: %.3e, dt 0.002: %.3e\n", integ, d1, d2);
+    EXPECT_LT(d1, 2e-4) << integ;
+    EXPECT_LT(d2, 0.6 * d1) << integ;
+  }
+}
+
+// The steady solve equals a long adaptive BDF2 transient (t = 80: the slowest mode has decayed by e^-39).
+TEST(DiffusionTimeIntegrators, SteadyMatchesLongTransient1D) {
+  const std::string steady_src = "source: 0.3*sin(pi*x) + 0.2\n";
+  auto strip = [](std::string s) {  // the manufactured source is replaced by a steady one
+    auto p = s.find("source:");
+    auto e = s.find('\n', p);
+    return s.erase(p, e - p + 1);
+  };
+  std::string sdeck = strip(deck1d("euler", 1, 0));
+  sdeck.replace(sdeck.find("force_dt: true"), 14, "mode: steady");
+  auto st = run(sdeck + steady_src);
+  std::string tdeck = strip(deck1d("bdf2", 80, 80));
+  tdeck.replace(tdeck.find("force_dt: true"), 14, "rtol: 1e-8, atol: 1e-10");
+  auto tr2 = run(tdeck + steady_src);
+  double d = probe_diff(st, tr2);
+  std::printf("steady vs transient(t=80): %.3e, GMRES iterations %d, residual %.2e; transient steps %lld\n", d,
+              st["solver"]["krylov_iterations_max"].get<int>(), st["solver"]["steady_relative_residual"].get<double>(),
+              tr2["solver"]["accepted_steps"].get<long long>());
+  EXPECT_LT(d, 1e-7);
+  EXPECT_LT(st["solver"]["krylov_iterations_max"].get<int>(), 30);
+  EXPECT_LT(st["solver"]["steady_relative_residual"].get<double>(), 1e-10);
+}
+
+// Adaptive BDF2: tighter tolerances give smaller errors, with bounded GMRES iterations per step.
+TEST(DiffusionTimeIntegrators, AdaptiveBdf2ToleranceControlsError) {
+  auto ref = run(deck1d("rk4", 0.001, 1.0));
+  auto adaptive = [&](double rtol) {
+    std::string t = deck1d("bdf2", 1.0, 1.0);
+    char tol[96];
+    std::snprintf(tol, sizeof tol, "rtol: %g, atol: %g", rtol, rtol * 1e-2);
+    t.replace(t.find("force_dt: true"), 14, tol);
+    return run(t);
+  };
+  auto a = adaptive(1e-5), b = adaptive(1e-8);
+  double ea = probe_diff(a, ref), eb = probe_diff(b, ref);
+  std::printf("adaptive bdf2: rtol 1e-5: err %.3e steps %lld; rtol 1e-8: err %.3e steps %lld (iters max %d)\n", ea,
+              a["solver"]["accepted_steps"].get<long long>(), eb, b["solver"]["accepted_steps"].get<long long>(),
+              b["solver"]["krylov_iterations_max"].get<int>());
+  EXPECT_LT(ea, 5e-4);
+  EXPECT_LT(eb, ea / 10);
+  EXPECT_GT(b["solver"]["accepted_steps"].get<long long>(), a["solver"]["accepted_steps"].get<long long>());
+  EXPECT_LE(b["solver"]["krylov_iterations_max"].get<int>(), 20);
+}
+
+// 3D cube with the cutout (Neumann + Dirichlet fictitious nodes, nearest mirror), coarse: GMRES iterations of
+// CN at a large dt stay bounded, and the steady solve equals BDF2 (dt 0.1, L-stable, exact at steady state) run to
+// t = 1.5 (decay e^-37 of the slowest mode).
+TEST(DiffusionTimeIntegrators, CubeGmresBoundedAndSteady) {
+  std::string base = std::string(HORIZON_SOURCE_DIR) + "/examples/diffusion-3d-cube-cutout/deck.yaml";
+  auto go = [&](std::vector<std::string> ov) {
+    ov.push_back("discretization.cells=[24,24,24]");
+    ov.push_back("discretization.planner=estimate");
+    ov.push_back("output.fields=false");
+    ov.push_back("output.dir=" + scratch());
+    // The example's deck without its (slow, unrelated) finite-difference reference line.
+    std::ifstream in(base);
+    std::string text, line;
+    while (std::getline(in, line))
+      if (line.rfind("reference:", 0) != 0) text += line + "\n";
+    auto p = horizon::make_problem(horizon::Deck::from_string(text, "<cube>", ov));
+    std::filesystem::remove_all(scratch());
+    horizon::OutputDir out(p->output_dir(), true);
+    horizon::RunOptions o;
+    o.quiet = true;
+    o.threads = 1;
+    return p->run(out, o);
+  };
+  auto cn = go({"time.integrator=cn", "time.dt=0.02", "time.t_final=0.1"});
+  auto st = go({"time.mode=steady", "solver.tol=1e-11"});
+  // BDF2 with 15 steps of 0.1 to t = 1.5: L-stable, and its fixed point is exactly the steady solution.
+  auto tr = go({"time.integrator=bdf2", "time.dt=0.1", "time.t_final=1.5", "solver.tol=1e-11"});
+  double d = probe_diff(st, tr);
+  std::printf("cube 24^3: CN dt 0.02 GMRES mean %.1f max %d; steady iters %d; |steady - transient| %.3e\n",
+              cn["solver"]["krylov_iterations_mean"].get<double>(), cn["solver"]["krylov_iterations_max"].get<int>(),
+              st["solver"]["krylov_iterations_max"].get<int>(), d);
+  EXPECT_LE(cn["solver"]["krylov_iterations_max"].get<int>(), 40);
+  EXPECT_LE(st["solver"]["krylov_iterations_max"].get<int>(), 150);
+  EXPECT_LT(d, 1e-6);
+}
+
+TEST(DiffusionTimeIntegrators, DeckErrors) {
+  auto err = [](const std::string& text) {
+    try {
+      (void)horizon::make_problem(horizon::Deck::from_string(text));
+    } catch (const horizon::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::string nl = deck2dnl("cn", 0.1, 1.0);
+  EXPECT_NE(err(nl).find("linear operator"), std::string::npos) << err(nl);
+  std::string r = deck1d("rkl2", 0.1, 1.0);
+  r.replace(r.find("force_dt: true"), 14, "rtol: 1e-4");
+  EXPECT_NE(err(r).find("bdf2"), std::string::npos) << err(r);
+  std::string a = deck1d("cn", 0.1, 1.0);
+  a.replace(a.find("dt: 0.100000"), 12, "dt: auto");
+  EXPECT_NE(err(a).find("needs a step time.dt"), std::string::npos) << err(a);
+  EXPECT_NE(err(deck1d("cn", 0.1, 1.0, "constraint: {method: vp, penalty: 0.01}\n")).find("ec only"), std::string::npos);
+}

@@ -1,0 +1,108 @@
+// Cutout volume constraints (spheres next to local faces) and the mid-plane slice output of problem: diffusion.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "horizon/core/deck.hpp"
+#include "horizon/core/errors.hpp"
+#include "horizon/core/output.hpp"
+#include "horizon/core/problem.hpp"
+
+namespace {
+
+// 2D box [-1,1]^2 minus a disk ("sphere" in 2D); u = x on x-/x+ (Dirichlet), zero flux on y-/y+.
+std::string sphere_deck(const std::string& cutout_boundary, const std::string& dir) {
+  return R"(problem: diffusion
+diffusivity: 1
+horizon: 0.2
+kernel: {type: conic, c: 12/delta^3}
+domain:
+  omega: {lo: [-1, -1], hi: [1, 1]}
+  cutouts:
+    - {shape: sphere, center: [0.1, 0], radius: 0.35)" + cutout_boundary + R"(}
+boundary:
+  x-: {type: dirichlet, value: -1}
+  x+: {type: dirichlet, value: 1}
+  y-: {type: neumann, value: 0}
+  y+: {type: neumann, value: 0}
+discretization: {cells: [48, 48], planner: estimate}
+time: {t_final: 0.05}
+initial: x
+exact: x
+output: {dir: )" + dir + R"(, slices: true, every: 0}
+)";
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    (void)horizon::make_problem(horizon::Deck::from_string(text));
+  } catch (const horizon::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+nlohmann::json run(const std::string& text) {
+  auto p = horizon::make_problem(horizon::Deck::from_string(text));
+  std::filesystem::remove_all(p->output_dir());
+  horizon::OutputDir out(p->output_dir(), true);
+  horizon::RunOptions o;
+  o.quiet = true;
+  o.threads = 1;
+  return p->run(out, o);
+}
+
+}  // namespace
+
+TEST(DiffusionCutouts, SphereNeedsAVolumeConstraint) {
+  std::string e = error_of(sphere_deck("", "/tmp/hz/sph0"));
+  EXPECT_NE(e.find("is a sphere"), std::string::npos) << e;
+  EXPECT_NE(e.find("volume"), std::string::npos) << e;
+}
+
+TEST(DiffusionCutouts, SphereFaceNamesAreRejected) {
+  std::string e = error_of(sphere_deck(", boundary: {top: {type: neumann, value: 0}}", "/tmp/hz/sph1"));
+  EXPECT_NE(e.find("has no face 'top'"), std::string::npos) << e;
+}
+
+TEST(DiffusionCutouts, VolumeAndFacesOnOneCutoutAreRejected) {
+  std::string e = error_of(sphere_deck(", boundary: {volume: x, top: {type: neumann, value: 0}}", "/tmp/hz/sph2"));
+  EXPECT_NE(e.find("either boundary.volume or face conditions"), std::string::npos) << e;
+}
+
+TEST(DiffusionCutouts, CutoutVolumeWithGlobalVolumeIsRejected) {
+  std::string d = sphere_deck(", boundary: {volume: x}", "/tmp/hz/sph3");
+  d.replace(d.find("  x-: {type: dirichlet"), std::string("  x-: {type: dirichlet, value: -1}\n  x+: {type: dirichlet, value: 1}\n  y-: {type: neumann, value: 0}\n  y+: {type: neumann, value: 0}\n").size(), "  volume: x\n");
+  std::string e = error_of(d);
+  EXPECT_NE(e.find("cannot be combined with boundary.volume"), std::string::npos) << e;
+}
+
+// u = x is a steady solution: the outer fictitious nodes reproduce linear fields exactly and the sphere's Gamma nodes
+// get g = x from the cutout volume constraint, so u stays x to round-off.
+TEST(DiffusionCutouts, SphereVolumeKeepsLinearFieldSteady) {
+  auto s = run(sphere_deck(", boundary: {volume: x}", "/tmp/hz/sph4"));
+  EXPECT_LT(s["max_relative_error"].get<double>(), 1e-12);
+  EXPECT_GT(s["nodes"]["gamma"].get<int>(), 0);
+  // With a wrong value on the sphere (g = 0) the field must move: the constraint is really applied.
+  auto w = run(sphere_deck(", boundary: {volume: 0}", "/tmp/hz/sph5"));
+  EXPECT_GT(w["max_relative_error"].get<double>(), 1e-3);
+}
+
+TEST(DiffusionCutouts, SlicesAreWrittenAtEveryOutput) {
+  auto s = run(sphere_deck(", boundary: {volume: x}", "/tmp/hz/sph6"));
+  int slices = 0;
+  for (const auto& o : s["outputs"])
+    if (o.contains("plane")) {
+      ++slices;
+      std::ifstream f("/tmp/hz/sph6/" + o["file"].get<std::string>());
+      std::string header;
+      std::getline(f, header);
+      EXPECT_EQ(header, "x,y,u,u_exact,error,in_omega");
+      int lines = 0;
+      for (std::string l; std::getline(f, l);) ++lines;
+      EXPECT_EQ(lines, 48 * 48);
+    }
+  EXPECT_EQ(slices, 2);  // initial and final
+}
