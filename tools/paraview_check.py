@@ -89,6 +89,13 @@ def main(argv):
                 problems.append(f"t = {t}: u range {r} outside [{lo}, {hi}]")
             print(f"t = {t:.6g}: {name} range [{r[0]:.6g}, {r[1]:.6g}]")
         print(f"t = {t:.6g}: bounds {['%.6g' % b for b in bounds]}, {npts} points")
+    # The reader checks are complete: report them before rendering, which needs a working X/GL display.
+    for p in problems:
+        print("FAIL:", p)
+    print("paraview_check: data", "ok" if not problems else f"{len(problems)} problem(s)")
+    sys.stdout.flush()
+    if problems:
+        return 1
     # A slice through the centre, normal to y (2D: the plane itself), at the last step.
     view = GetActiveViewOrCreate("RenderView")
     view.ViewSize = [800, 600]
