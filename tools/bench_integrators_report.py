@@ -1,0 +1,148 @@
+#!/usr/bin/python3
+"""Time-to-accuracy table + plot for tools/bench_integrators.sh (reads OUTDIR/*/summary.json, probes.csv, slices)."""
+import glob, json, os, sys
+import numpy as np
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+out = sys.argv[1]
+TIMES = [0.05, 0.1, 0.2, 0.5]
+
+
+def load(d):
+    s = json.load(open(os.path.join(d, "summary.json")))
+    p = os.path.join(d, "probes.csv")
+    pr = np.loadtxt(p, delimiter=",", skiprows=1) if os.path.exists(p) else None
+    return s, pr
+
+
+def final_slices(d, s):
+    last = {}
+    for o in s.get("outputs", []):
+        if "plane" in o:
+            last[o["plane"]] = o["file"]
+    res = {}
+    for pl, f in last.items():
+        a = np.loadtxt(os.path.join(d, f), delimiter=",", skiprows=1)
+        res[pl] = a  # columns x, z, u, in_omega
+    return res
+
+
+def sample(pr):
+    t = pr[:, 1]
+    rows = [np.array([np.interp(tt, t, pr[:, j]) for j in range(2, pr.shape[1])]) for tt in TIMES]
+    rows.append(pr[-1, 2:])
+    return np.array(rows)  # (times + final) x probes
+
+
+def info(s):
+    sol = s.get("solver", {})
+    applies = sol.get("operator_applies", s["steps"])  # Euler: one apply per step
+    extra = ""
+    if "rkl2_stages" in sol:
+        extra = f"s = {sol['rkl2_stages']}"
+    if "krylov_iterations_mean" in sol:
+        extra = f"GMRES {sol['krylov_iterations_mean']:.1f} mean / {sol['krylov_iterations_max']} max"
+    if "rejected_steps" in sol:
+        extra += f", {sol['rejected_steps']} rejected"
+    return applies, extra
+
+
+def label(name, s):
+    integ = s["integrator"]
+    t = s.get("time", {})
+    if "_rtol" in name:
+        return integ + " (adaptive)", "rtol " + name.split("_rtol")[1]
+    dt = name.split("_")[2]
+    if "tol1e-6" in name:
+        dt += ", GMRES tol 1e-6"
+    return integ, "dt " + dt
+
+
+lines = []
+# ---------------- 3D ----------------
+ref_d = os.path.join(out, "ref_euler_dt4")
+eul_d = os.path.join(out, "3d_euler_5.5e-5")
+rows3 = []
+if os.path.exists(ref_d) and os.path.exists(eul_d):
+    sr, pr_r = load(ref_d)
+    se, pr_e = load(eul_d)
+    ref = (4 * sample(pr_r) - sample(pr_e)) / 3
+    sl_r, sl_e = final_slices(ref_d, sr), final_slices(eul_d, se)
+    sl_ref = {k: (4 * sl_r[k][:, 2] - sl_e[k][:, 2]) / 3 for k in sl_r}
+    mean_ref = (4 * sr["mean_u"] - se["mean_u"]) / 3
+    for d in sorted(glob.glob(os.path.join(out, "3d_*"))):
+        if not os.path.exists(os.path.join(d, "summary.json")):
+            continue
+        s, pr = load(d)
+        name = os.path.basename(d)
+        e_tr = np.max(np.abs(sample(pr)[:-1] - ref[:-1]))
+        e_fin = np.max(np.abs(sample(pr)[-1] - ref[-1]))
+        sl = final_slices(d, s)
+        e_sl = max(np.max(np.abs((sl[k][:, 2] - sl_ref[k]) * (sl[k][:, 3] > 0))) for k in sl)
+        e_mean = abs(s["mean_u"] - mean_ref)
+        applies, extra = info(s)
+        integ, par = label(name, s)
+        rows3.append(dict(name=name, integ=integ, par=par, steps=s.get("solver", {}).get("accepted_steps", s["steps"]), applies=applies, wall=s["wall_seconds"],
+                          e_tr=e_tr, e_fin=e_fin, e_sl=e_sl, e_mean=e_mean, extra=extra))
+    e_eu = next(r for r in rows3 if r["name"] == "3d_euler_5.5e-5")
+    # Euler's own error vs the Richardson reference = (u_dt - u_dt4) * 4/3 (first order)
+    lines.append(f"3D cube {se['cells'][0]}^3, nu = 10, t = 0 -> 1, 1 thread, {open(os.path.join(out,'meta.txt')).readline().strip()}")
+    lines.append("")
+    lines.append("| integrator | dt / tolerance | steps | operator applies | wall s | max probe error t ≤ 0.5 | max probe error t = 1 | max slice error t = 1 | \\|Δ mean_u\\| t = 1 | speed-up vs Euler (wall) | equal-or-better accuracy (t ≤ 0.5)? | notes |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows3:
+        ok = r["e_tr"] <= e_eu["e_tr"] * 1.0000001
+        lines.append(f"| {r['integ']} | {r['par']} | {r['steps']} | {r['applies']} | {r['wall']:.1f} | {r['e_tr']:.2e} | {r['e_fin']:.1e} | {r['e_sl']:.1e} | {r['e_mean']:.1e} | "
+                     f"{e_eu['wall']/r['wall']:.1f}× | {'yes' if ok else 'no'} | {r['extra']} |")
+    best = [r for r in rows3 if r["e_tr"] <= e_eu["e_tr"] and r["name"] != e_eu["name"]]
+    if best:
+        b = min(best, key=lambda r: r["wall"])
+        lines.append("")
+        lines.append(f"Best at equal-or-better transient accuracy: {b['integ']} {b['par']}: {b['wall']:.1f} s vs Euler {e_eu['wall']:.1f} s = **{e_eu['wall']/b['wall']:.1f}×**")
+    lines.append("")
+# ---------------- 2D ----------------
+rows2 = []
+for d in sorted(glob.glob(os.path.join(out, "2d_*"))):
+    if not os.path.exists(os.path.join(d, "summary.json")):
+        continue
+    s, _ = load(d)
+    name = os.path.basename(d)
+    applies, extra = info(s)
+    rows2.append(dict(name=name, integ=s["integrator"], par="dt " + name.split("_")[2], steps=s["steps"], applies=applies,
+                      wall=s["wall_seconds"], err=s["max_relative_error"], fin=s["final_relative_error"], extra=extra))
+if rows2:
+    e2 = next(r for r in rows2 if r["name"] == "2d_euler_1e-2")
+    lines.append("2D nonlinear example, N = 128², t = 0 -> 5, error = summary max_relative_error against the exact solution, 1 thread")
+    lines.append("")
+    lines.append("| integrator | dt | steps | operator applies | wall s | max relative error | final relative error | speed-up vs Euler dt 0.01 | equal-or-better accuracy? | notes |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows2:
+        ok = r["err"] <= e2["err"] * 1.0000001
+        lines.append(f"| {r['integ']} | {r['par']} | {r['steps']} | {r['applies']} | {r['wall']:.3f} | {r['err']:.4e} | {r['fin']:.4e} | {e2['wall']/r['wall']:.1f}× | {'yes' if ok else 'no'} | {r['extra']} |")
+    lines.append("")
+open(os.path.join(out, "table.md"), "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+
+fig, axs = plt.subplots(1, 2, figsize=(12, 4.8))
+if rows3:
+    ax = axs[0]
+    for integ in sorted({r["integ"] for r in rows3}):
+        rr = sorted([r for r in rows3 if r["integ"] == integ], key=lambda r: r["wall"])
+        ax.loglog([r["wall"] for r in rr], [r["e_tr"] for r in rr], "o-", label=integ)
+        for r in rr:
+            ax.annotate(r["par"].replace("dt ", ""), (r["wall"], r["e_tr"]), fontsize=7)
+    ax.set_xlabel("wall s (1 thread)"); ax.set_ylabel("max |u - u_ref| at probes, t = 0.05..0.5")
+    ax.set_title("3D cube to t = 1"); ax.grid(True, which="both", alpha=.3); ax.legend()
+if rows2:
+    ax = axs[1]
+    for integ in sorted({r["integ"] for r in rows2}):
+        rr = sorted([r for r in rows2 if r["integ"] == integ], key=lambda r: r["wall"])
+        ax.loglog([r["wall"] for r in rr], [r["err"] for r in rr], "o-", label=integ)
+        for r in rr:
+            ax.annotate(r["par"].replace("dt ", ""), (r["wall"], r["err"]), fontsize=7)
+    ax.set_xlabel("wall s (1 thread)"); ax.set_ylabel("max relative error vs exact")
+    ax.set_title("2D nonlinear 128² to t = 5"); ax.grid(True, which="both", alpha=.3); ax.legend()
+fig.tight_layout(); fig.savefig(os.path.join(out, "time_to_accuracy.png"), dpi=120)
+print("wrote", os.path.join(out, "table.md"), os.path.join(out, "time_to_accuracy.png"))
