@@ -1,4 +1,5 @@
 // Observed orders of FCBM-EC on the Section 5.1 problem: 2 in dx (small dt), 1 in dt (Euler), 4 in dt (RK4).
+#include "support/scratch.hpp"
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,12 +21,12 @@ std::string deck(int cells, double dt, const std::string& integrator, double t_f
          "}\ninitial: x + sin(pi*x)\n"
          "source: nu*(24/(delta^4*pi^2)*(cos(pi*delta)-1) + 12/delta^2 - 1)*exp(-nu*t)*sin(pi*x)\n"
          "exact: x + exp(-nu*t)*sin(pi*x)\nprobes: [[-0.7], [-0.3], [0.1], [0.55], [0.8]]\n"
-         "output: {dir: /tmp/hz/conv, fields: false}\n" + extra;
+         "output: {dir: " + horizon::testing::hz("conv") + ", fields: false}\n" + extra;
 }
 
 nlohmann::json run(const std::string& text) {
   auto p = horizon::make_problem(horizon::Deck::from_string(text));
-  std::filesystem::remove_all("/tmp/hz/conv");
+  std::filesystem::remove_all(horizon::testing::hz("conv"));
   horizon::OutputDir out(p->output_dir(), true);
   horizon::RunOptions o;
   o.quiet = true;

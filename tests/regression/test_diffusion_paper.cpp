@@ -1,4 +1,5 @@
 // Regression against the paper: Section 5.1 (N = 2^9, dt = 1.67e-2, t = 15, EC and VP) and Section 5.2 at reduced length.
+#include "support/scratch.hpp"
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -26,7 +27,7 @@ nlohmann::json run_example(const std::string& rel, const std::vector<std::string
 }  // namespace
 
 TEST(DiffusionPaper, Section51EcReachesPaperAccuracy) {
-  auto s = run_example("examples/diffusion-1d-dirichlet/deck.yaml", {}, "/tmp/hz/p51");
+  auto s = run_example("examples/diffusion-1d-dirichlet/deck.yaml", {}, horizon::testing::hz("p51"));
   EXPECT_EQ(s["steps"].get<int>(), 899);
   EXPECT_NEAR(s["beta"].get<double>(), 300.0, 0.1);  // 12/delta^2 = 300, beta^N from the sum
   // Fig. 5a at N = 2^9 and dt = 1.67e-2 shows an error of order 1e-4.
@@ -35,14 +36,14 @@ TEST(DiffusionPaper, Section51EcReachesPaperAccuracy) {
 }
 
 TEST(DiffusionPaper, Section51VpLessAccurateThanEc) {
-  auto ec = run_example("examples/diffusion-1d-dirichlet/deck.yaml", {}, "/tmp/hz/p51e");
-  auto vp = run_example("examples/diffusion-1d-dirichlet/deck-vp.yaml", {}, "/tmp/hz/p51v");
+  auto ec = run_example("examples/diffusion-1d-dirichlet/deck.yaml", {}, horizon::testing::hz("p51e"));
+  auto vp = run_example("examples/diffusion-1d-dirichlet/deck-vp.yaml", {}, horizon::testing::hz("p51v"));
   EXPECT_GT(vp["max_relative_error"].get<double>(), ec["max_relative_error"].get<double>());
   // VP's constraint error is first order in epsilon (steady state on Gamma: u - w = epsilon L u).
   auto vp2 = run_example("examples/diffusion-1d-dirichlet/deck-vp.yaml",
-                         {"constraint.penalty=0.0167", "time.dt=0.005"}, "/tmp/hz/p51v2");
+                         {"constraint.penalty=0.0167", "time.dt=0.005"}, horizon::testing::hz("p51v2"));
   auto vp4 = run_example("examples/diffusion-1d-dirichlet/deck-vp.yaml",
-                         {"constraint.penalty=0.00835", "time.dt=0.0025"}, "/tmp/hz/p51v4");
+                         {"constraint.penalty=0.00835", "time.dt=0.0025"}, horizon::testing::hz("p51v4"));
   double rate = std::log2(vp2["max_relative_error"].get<double>() / vp4["max_relative_error"].get<double>());
   EXPECT_NEAR(rate, 1.0, 0.25);
 }
@@ -50,6 +51,6 @@ TEST(DiffusionPaper, Section51VpLessAccurateThanEc) {
 TEST(DiffusionPaper, Section52ShortRun) {
   // The 2D nonlinear example at N = 2^6 per side to t = 1 (the full run is the documented example).
   auto s = run_example("examples/diffusion-2d-nonlinear/deck.yaml", {"discretization.cells=[64, 64]", "time.t_final=1"},
-                       "/tmp/hz/p52");
+                       horizon::testing::hz("p52"));
   EXPECT_LT(s["max_relative_error"].get<double>(), 2e-3);
 }

@@ -1,4 +1,5 @@
 // The local finite-difference reference (Fig. 12 comparison): its own accuracy, and FCBM approaching it as delta shrinks.
+#include "support/scratch.hpp"
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -44,11 +45,11 @@ double last(const nlohmann::json& s, const char* what) {
 // FD against the local exact solution: |FCBM - FD| and |FCBM - exact| measure the same nonlocal effect once FD is
 // converged, so the two must agree to the FD error; halving h cuts that gap by about 4 (second order).
 TEST(DiffusionReference, FdIsSecondOrderAgainstTheLocalSolution) {
-  auto a = run(deck(0.2, 40, "/tmp/hz/fd40"));
-  auto b = run(deck(0.2, 80, "/tmp/hz/fd80"));
+  auto a = run(deck(0.2, 40, horizon::testing::hz("fd40")));
+  auto b = run(deck(0.2, 80, horizon::testing::hz("fd80")));
   // max |u - u_exact| / max|u0| is the local solution's distance; the reference's max difference is relative to max|u_fd|.
   const double ea = std::abs(last(a, "max") - last(b, "max"));
-  const double c = run(deck(0.2, 160, "/tmp/hz/fd160"))["reference"]["history"].back()["section"]["max"].get<double>();
+  const double c = run(deck(0.2, 160, horizon::testing::hz("fd160")))["reference"]["history"].back()["section"]["max"].get<double>();
   const double eb = std::abs(last(b, "max") - c);
   std::printf("FD: max difference at 40/80/160 cells %.6e %.6e %.6e\n", last(a, "max"), last(b, "max"), c);
   EXPECT_GT(ea / eb, 3.0);  // second order: 4
@@ -62,7 +63,7 @@ TEST(DiffusionReference, FdIsSecondOrderAgainstTheLocalSolution) {
 TEST(DiffusionReference, FcbmApproachesLocalAsDeltaShrinksAndMGrows) {
   std::vector<double> mean, mx;
   for (auto [d, m] : {std::pair{0.2, 4}, {0.1, 8}, {0.05, 16}}) {
-    auto s = run(deck(d, 400, "/tmp/hz/fdd", m));
+    auto s = run(deck(d, 400, horizon::testing::hz("fdd"), m));
     mean.push_back(last(s, "mean"));
     mx.push_back(last(s, "max"));
   }

@@ -1,4 +1,5 @@
 // Cutout volume constraints (spheres next to local faces) and the mid-plane slice output of problem: diffusion.
+#include "support/scratch.hpp"
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -57,23 +58,23 @@ nlohmann::json run(const std::string& text) {
 }  // namespace
 
 TEST(DiffusionCutouts, SphereNeedsAVolumeConstraint) {
-  std::string e = error_of(sphere_deck("", "/tmp/hz/sph0"));
+  std::string e = error_of(sphere_deck("", horizon::testing::hz("sph0")));
   EXPECT_NE(e.find("is a sphere"), std::string::npos) << e;
   EXPECT_NE(e.find("volume"), std::string::npos) << e;
 }
 
 TEST(DiffusionCutouts, SphereFaceNamesAreRejected) {
-  std::string e = error_of(sphere_deck(", boundary: {top: {type: neumann, value: 0}}", "/tmp/hz/sph1"));
+  std::string e = error_of(sphere_deck(", boundary: {top: {type: neumann, value: 0}}", horizon::testing::hz("sph1")));
   EXPECT_NE(e.find("has no face 'top'"), std::string::npos) << e;
 }
 
 TEST(DiffusionCutouts, VolumeAndFacesOnOneCutoutAreRejected) {
-  std::string e = error_of(sphere_deck(", boundary: {volume: x, top: {type: neumann, value: 0}}", "/tmp/hz/sph2"));
+  std::string e = error_of(sphere_deck(", boundary: {volume: x, top: {type: neumann, value: 0}}", horizon::testing::hz("sph2")));
   EXPECT_NE(e.find("either boundary.volume or face conditions"), std::string::npos) << e;
 }
 
 TEST(DiffusionCutouts, CutoutVolumeWithGlobalVolumeIsRejected) {
-  std::string d = sphere_deck(", boundary: {volume: x}", "/tmp/hz/sph3");
+  std::string d = sphere_deck(", boundary: {volume: x}", horizon::testing::hz("sph3"));
   d.replace(d.find("  x-: {type: dirichlet"), std::string("  x-: {type: dirichlet, value: -1}\n  x+: {type: dirichlet, value: 1}\n  y-: {type: neumann, value: 0}\n  y+: {type: neumann, value: 0}\n").size(), "  volume: x\n");
   std::string e = error_of(d);
   EXPECT_NE(e.find("cannot be combined with boundary.volume"), std::string::npos) << e;
@@ -82,21 +83,21 @@ TEST(DiffusionCutouts, CutoutVolumeWithGlobalVolumeIsRejected) {
 // u = x is a steady solution: the outer fictitious nodes reproduce linear fields exactly and the sphere's Gamma nodes
 // get g = x from the cutout volume constraint, so u stays x to round-off.
 TEST(DiffusionCutouts, SphereVolumeKeepsLinearFieldSteady) {
-  auto s = run(sphere_deck(", boundary: {volume: x}", "/tmp/hz/sph4"));
+  auto s = run(sphere_deck(", boundary: {volume: x}", horizon::testing::hz("sph4")));
   EXPECT_LT(s["max_relative_error"].get<double>(), 1e-12);
   EXPECT_GT(s["nodes"]["gamma"].get<int>(), 0);
   // With a wrong value on the sphere (g = 0) the field must move: the constraint is really applied.
-  auto w = run(sphere_deck(", boundary: {volume: 0}", "/tmp/hz/sph5"));
+  auto w = run(sphere_deck(", boundary: {volume: 0}", horizon::testing::hz("sph5")));
   EXPECT_GT(w["max_relative_error"].get<double>(), 1e-3);
 }
 
 TEST(DiffusionCutouts, SlicesAreWrittenAtEveryOutput) {
-  auto s = run(sphere_deck(", boundary: {volume: x}", "/tmp/hz/sph6"));
+  auto s = run(sphere_deck(", boundary: {volume: x}", horizon::testing::hz("sph6")));
   int slices = 0;
   for (const auto& o : s["outputs"])
     if (o.contains("plane")) {
       ++slices;
-      std::ifstream f("/tmp/hz/sph6/" + o["file"].get<std::string>());
+      std::ifstream f((horizon::testing::hz("sph6") + "/") + o["file"].get<std::string>());
       std::string header;
       std::getline(f, header);
       EXPECT_EQ(header, "x,y,u,u_exact,error,in_omega");

@@ -1,4 +1,5 @@
 // Unit tests of the diffusion deck: one test per bad-input case, fictitious-node linear fixed points, restart bit-for-bit.
+#include "support/scratch.hpp"
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -111,7 +112,7 @@ TEST(DiffusionFictitious, DirichletLinearProfileIsFixedPoint) {
     std::string d = deck_1d(std::string("  mirror: ") + mirror +
                             "\n  x-: {type: dirichlet, value: -0.5}\n  x+: {type: dirichlet, value: 1.5}\n");
     d.replace(d.find("initial: x + sin(pi*x)"), 22, "initial: 0.5 + x\nexact: 0.5 + x");
-    auto s = run_deck(d, "/tmp/hz/fix_d");
+    auto s = run_deck(d, horizon::testing::hz("fix_d"));
     EXPECT_LT(s["max_relative_error"].get<double>(), 1e-13) << mirror;
   }
 }
@@ -122,7 +123,7 @@ TEST(DiffusionFictitious, NeumannLinearProfileIsFixedPoint) {
     std::string d = deck_1d(std::string("  mirror: ") + mirror +
                             "\n  x-: {type: neumann, value: -3}\n  x+: {type: dirichlet, value: 5}\n");
     d.replace(d.find("initial: x + sin(pi*x)"), 22, "initial: 2 + 3*x\nexact: 2 + 3*x");
-    auto s = run_deck(d, "/tmp/hz/fix_n");
+    auto s = run_deck(d, horizon::testing::hz("fix_n"));
     EXPECT_LT(s["max_relative_error"].get<double>(), 1e-13) << mirror;
   }
 }
@@ -131,7 +132,7 @@ TEST(DiffusionFictitious, WrongNeumannSignIsNotAFixedPoint) {
   // The sign printed in A.4 (-2 q d) corresponds to q of the opposite sign here: the profile must drift.
   std::string d = deck_1d("  x-: {type: neumann, value: 3}\n  x+: {type: dirichlet, value: 5}\n");
   d.replace(d.find("initial: x + sin(pi*x)"), 22, "initial: 2 + 3*x\nexact: 2 + 3*x");
-  auto s = run_deck(d, "/tmp/hz/fix_w");
+  auto s = run_deck(d, horizon::testing::hz("fix_w"));
   EXPECT_GT(s["max_relative_error"].get<double>(), 1e-3);
 }
 
@@ -141,14 +142,14 @@ TEST(DiffusionRestart, BitForBit) {
     d.replace(d.find("output: {dir: /tmp/hz/unused}"), 29, "output: {dir: /tmp/hz/unused, checkpoint_every: 20}");
     if (std::string(variant) == "rk4_vp")
       d.replace(d.find("time: {dt: 1.0e-2,"), 18, "constraint: {method: vp, penalty: 0.05}\ntime: {integrator: rk4, dt: 1.0e-2,");
-    auto full = run_deck(d, "/tmp/hz/full");
+    auto full = run_deck(d, horizon::testing::hz("full"));
     ASSERT_EQ(full["steps"].get<long long>(), 50);
     horizon::RunOptions opt;
-    opt.restart = std::filesystem::path("/tmp/hz/full/checkpoint_000020.h5");
-    auto part = run_deck(d, "/tmp/hz/part", opt);
+    opt.restart = std::filesystem::path((horizon::testing::hz("full") + "/checkpoint_000020.h5"));
+    auto part = run_deck(d, horizon::testing::hz("part"), opt);
     EXPECT_EQ(part["restarted_from_step"].get<long long>(), 20);
-    auto a = horizon::io::read_checkpoint("/tmp/hz/full/checkpoint_000050.h5").arrays["u"];
-    auto b = horizon::io::read_checkpoint("/tmp/hz/part/checkpoint_000050.h5").arrays["u"];
+    auto a = horizon::io::read_checkpoint((horizon::testing::hz("full") + "/checkpoint_000050.h5")).arrays["u"];
+    auto b = horizon::io::read_checkpoint((horizon::testing::hz("part") + "/checkpoint_000050.h5")).arrays["u"];
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << variant << " node " << i;
     EXPECT_EQ(full["probes"][0]["u"].get<double>(), part["probes"][0]["u"].get<double>());
