@@ -79,11 +79,11 @@ bench: deps
 	-$(PYTHON) tools/plot_scaling.py $(BENCH_OUT)/scaling_1d.csv $(BENCH_OUT)/scaling_1d.png
 	for p in double float; do \
 	  /usr/bin/time -v -o $(BENCH_OUT)/cube_128_$${p}_t0.1.time $(HORIZON) run examples/diffusion-3d-cube-cutout/deck.yaml \
-	    'discretization.cells=[128,128,128]' time.dt=5.5e-5 time.t_final=0.1 output.every=0 output.fields=false precision=$$p \
+	    'discretization.cells=[128,128,128]' time.dt=5.5e-5 time.t_final=0.1 output.every=0 output.fields=false output.slices=false reference=null precision=$$p \
 	    --out $(BENCH_OUT)/cube_128_$${p}_t0.1 --force --quiet || exit 1; \
 	  if [ "$(FULL)" = 1 ]; then /usr/bin/time -v -o $(BENCH_OUT)/cube_128_$${p}_t1.time $(HORIZON) run \
 	    examples/diffusion-3d-cube-cutout/deck.yaml 'discretization.cells=[128,128,128]' time.dt=5.5e-5 time.t_final=1 \
-	    output.every=0 output.fields=false precision=$$p --out $(BENCH_OUT)/cube_128_$${p}_t1 --force --quiet || exit 1; fi; \
+	    output.every=0 output.fields=false output.slices=false reference=null precision=$$p --out $(BENCH_OUT)/cube_128_$${p}_t1 --force --quiet || exit 1; fi; \
 	done
 	$(PYTHON) tools/bench_report.py $(BENCH_OUT) >/dev/null
 	@echo "bench: results in $(BENCH_OUT)/ (markdown: $(BENCH_OUT)/benchmarks.md)"
