@@ -32,7 +32,8 @@ def main(d):
     out.append(f"Load average at report time: `{sh('cat /proc/loadavg')}` (an idle 2-core machine reads < 0.3).\n")
     out.append("### Machine\n")
     out.append("```\n" + sh("lscpu | grep -E 'Model name|^CPU\\(s\\)|Thread|MHz|L1d|L2|L3'") + "\n" + sh("free -g") + "\n```\n")
-    out.append(f"FFTW: `{sh('dpkg-query -W -f=\"${Package} ${Version}\\n\" libfftw3-double3 libfftw3-single3')}`\n")
+    fftw = sh('dpkg-query -W -f="${Package} ${Version}\\n" libfftw3-double3 libfftw3-single3')
+    out.append(f"FFTW: `{fftw}`\n")
     steps = sorted(glob.glob(os.path.join(d, "step_*.json")))
     if steps:
         out.append("### FCBM step vs raw FFT pair (3D cube, in-place r2c + c2r on the same buffer)\n")
