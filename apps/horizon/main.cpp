@@ -10,6 +10,7 @@
 #include "horizon/core/errors.hpp"
 #include "horizon/core/output.hpp"
 #include "horizon/core/parallel.hpp"
+#include "horizon/core/preflight.hpp"
 #include "horizon/core/problem.hpp"
 #include "horizon/core/version.hpp"
 #include "horizon/diffusion/benchmark.hpp"
@@ -29,15 +30,43 @@ int run_deck(const std::string& deck_file, std::vector<std::string> overrides, c
              bool force, const horizon::RunOptions& options) {
   if (!out.empty()) overrides.push_back("output.dir=" + yaml_quoted(out));
   horizon::Deck deck = horizon::Deck::load(deck_file, overrides);
-  auto problem = horizon::make_problem(deck);  // validates everything before anything is written
+  auto problem = horizon::make_problem(deck);  // validates everything (memory preflight included) before anything is written
+  auto* pre = dynamic_cast<horizon::preflight::Preflighted*>(problem.get());
+  if (pre) pre->check_run(options);  // e.g. a --restart checkpoint that cannot continue this deck: exit 2, nothing written
   horizon::OutputDir dir(problem->output_dir(), force);
   dir.write("deck.resolved.yaml", deck.resolved());
-  nlohmann::json summary = problem->run(dir, options);
+  nlohmann::json summary;
+  try {
+    summary = problem->run(dir, options);
+  } catch (const horizon::InputError&) {
+    throw;  // bad input found late (e.g. --backend): exit 2, no summary, so that a corrected rerun needs no --force
+  } catch (const std::exception& e) {
+    // A runtime failure after the directory was opened: summary.json says so (status failed), then exit 1.
+    nlohmann::json failed;
+    const YAML::Node name = deck.root().yaml()["problem"];
+    if (name.IsScalar()) failed["problem"] = name.Scalar();
+    failed["status"] = "failed";
+    failed["reason"] = dynamic_cast<const horizon::RuntimeError*>(&e) ? std::string(e.what())
+                                                                       : std::string("internal error: ") + e.what();
+    failed["exit_code"] = int(horizon::kExitRuntime);
+    if (pre) failed["memory_estimate_bytes"] = pre->memory_estimate().bytes();
+    failed["horizon_version"] = horizon::version();
+    failed["deck"] = deck_file;
+    try {
+      dir.write_json("summary.json", failed);
+    } catch (const std::exception&) {  // keep the original error
+    }
+    throw;
+  }
   summary["horizon_version"] = horizon::version();
   summary["deck"] = deck_file;
+  if (pre && !summary.contains("memory_estimate_bytes")) summary["memory_estimate_bytes"] = pre->memory_estimate().bytes();
   dir.write_json("summary.json", summary);
+  const bool failed = summary.value("status", "") == "failed";
+  if (failed && horizon::parallel::root())
+    std::fprintf(stderr, "horizon: error: %s\n", summary.value("reason", std::string("the run failed")).c_str());
   if (!options.quiet && horizon::parallel::root()) std::fprintf(stderr, "horizon: results in %s\n", dir.path().c_str());
-  int code = horizon::kExitOk;
+  int code = failed ? int(horizon::kExitRuntime) : int(horizon::kExitOk);
   if (summary.contains("exit_code")) code = summary["exit_code"].get<int>();
   return code;
 }
@@ -131,8 +160,14 @@ int main(int argc, char** argv) {
     }
     if (*check) {
       horizon::Deck deck = horizon::Deck::load(deck_file, overrides);
-      (void)horizon::make_problem(deck);
+      auto problem = horizon::make_problem(deck);
       std::printf("%s: ok\n", deck_file.c_str());
+      if (auto* pre = dynamic_cast<const horizon::preflight::Preflighted*>(problem.get())) {
+        auto avail = horizon::preflight::available_memory();
+        std::printf("memory estimate: %s\navailable memory: %s\n", pre->memory_estimate().describe().c_str(),
+                    avail ? (horizon::preflight::format_bytes(avail->bytes) + " (" + avail->source + ")").c_str()
+                          : "unknown");
+      }
       return horizon::kExitOk;
     }
     if (*run) {

@@ -12,6 +12,7 @@
 #include "horizon/bar/bar_solver.hpp"
 #include "horizon/core/expression.hpp"
 #include "horizon/core/output.hpp"
+#include "horizon/core/preflight.hpp"
 
 namespace horizon {
 namespace {
@@ -53,9 +54,10 @@ int as_index(double v, const char* what, Fail&& fail) {
   return static_cast<int>(r);
 }
 
-class BarProblem final : public Problem {
+class BarProblem final : public Problem, public preflight::Preflighted {
  public:
   explicit BarProblem(const DeckNode& root) { read(root); }
+  const preflight::MemoryEstimate& memory_estimate() const override { return memory_; }
 
   std::filesystem::path output_dir() const override { return out_dir_; }
 
@@ -68,6 +70,8 @@ class BarProblem final : public Problem {
   nlohmann::json run_one(bar::Method method, const Resolution& r, const OutputDir& out,
                          const std::string& csv_name) const;
   void check_error_nodes(const Resolution& r, const DeckNode& err) const;
+  /// Estimated peak memory of one solve (bytes): the banded system, then the solution and its CSV text.
+  preflight::MemoryEstimate memory_of(const Resolution& r) const;
 
   bar::Method method_ = bar::Method::vhm;
   double length_ = 1, EA_ = 1;
@@ -83,6 +87,7 @@ class BarProblem final : public Problem {
   std::vector<double> study_values_;
   std::vector<bar::Method> methods_;  // study.methods, or just bar.method
   std::filesystem::path out_dir_;
+  preflight::MemoryEstimate memory_;  // the largest run of the deck
 };
 
 Resolution BarProblem::resolve(std::optional<double> n, std::optional<double> m, std::optional<double> horizon,
@@ -212,6 +217,22 @@ void BarProblem::read(const DeckNode& root) {
   check_error_nodes(base_, err);
   for (const auto& r : study_) check_error_nodes(r, err);
 
+  // Memory preflight (the runs are sequential: the largest one counts).
+  auto what = [](const Resolution& r) { return fmt::format("bar n = {}, m = {}", r.n, r.m); };
+  const char* hint = "reduce bar.n (or bar.m)";
+  memory_ = memory_of(base_);
+  if (study_.empty()) {
+    preflight::check_memory(b, b.has("n") ? "n" : "m", what(base_), memory_, hint);
+  } else {
+    memory_ = {};
+    DeckNode values = root.child("study").child("values");
+    for (std::size_t k = 0; k < study_.size(); ++k) {
+      preflight::MemoryEstimate e = memory_of(study_[k]);
+      if (auto why = preflight::memory_refusal(what(study_[k]), e, hint); !why.empty()) values.at(k).fail(why);
+      if (e.bytes() > memory_.bytes()) memory_ = e;
+    }
+  }
+
   DeckNode out = root.section("output");
   out_dir_ = out.string("dir", "out/bar");
   if (out_dir_.empty()) out.fail_at("dir", "expected a directory name");
@@ -226,6 +247,30 @@ void BarProblem::check_error_nodes(const Resolution& r, const DeckNode& err) con
 }
 
 std::string fmt_g(double v) { return fmt::format("{:.17g}", v); }
+
+preflight::MemoryEstimate BarProblem::memory_of(const Resolution& r) const {
+  const double MiB = 1024.0 * 1024.0;
+  double solve = 0, text = 0;
+  for (auto method : methods_) {  // the widest band of the methods run at this resolution
+    const bool edm = method == bar::Method::edm || method == bar::Method::edm1 || method == bar::Method::edm2;
+    const double ghosts = edm && full_system_ ? r.m : 0;
+    const double reach = method == bar::Method::llem ? 1 : r.m;
+    const double band = std::max(2.0, edm && full_system_ ? 2 * reach : reach);
+    const double rows = double(r.n) + 1 + 2 * ghosts;
+    // LAPACK band storage (2 kl + ku + 1) x rows, right-hand side, its copy, pivots.
+    solve = std::max(solve, 8 * (3 * band + 1) * rows + 20 * rows);
+  }
+  // Afterwards: x, u and u_exact per node, and the CSV text (about 20 bytes per number) in the stream and its copy.
+  const double nodes = double(r.n) + 1;
+  text = 24 * nodes + 2 * nodes * (10 + 20.0 * (exact_ ? 4 : 2));
+  preflight::MemoryEstimate e;
+  e.phase = solve > text ? "the banded solve" : "writing the solution";
+  if (solve > text) e.add("banded system (LAPACK band storage)", solve);
+  else e.add("solution and its CSV text", text);
+  e.add("process (code, libraries)", 15 * MiB);
+  e.finish();
+  return e;
+}
 
 nlohmann::json BarProblem::run_one(bar::Method method, const Resolution& r, const OutputDir& out,
                                    const std::string& csv_name) const {

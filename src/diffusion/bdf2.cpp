@@ -3,15 +3,31 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <memory>
 #include <deque>
 #include <limits>
 
 #include <fmt/format.h>
 
 #include "horizon/core/errors.hpp"
+#include "horizon/diffusion/rkl2.hpp"
 
 namespace horizon::diffusion {
 namespace {
+
+// Adaptive BDF2: GMRES reduces the residual of the predictor x^P by this factor (or reaches solver.tol), so that
+// the solver error stays a small fraction of the predictor-corrector difference the step control measures.
+constexpr double kPredictorReduction = 0.1;
+
+// Adaptive BDF2: explicit start. While the proposed step needs at most this many RKL2 stages the step is an RKL2
+// step (its own error estimate, no linear solve); the first larger step switches to BDF2 for good, with the RKL2
+// solutions as its history. A BDF2 step costs about 2 + 2 x (GMRES iterations) FFT pairs (6-7 on the cube) and,
+// at equal tolerance, needs about twice as many steps as RKL2 (larger error constant).
+int explicit_start_max_stages() {
+  static const int v = std::getenv("HZ_SSW") ? std::atoi(std::getenv("HZ_SSW")) : 12;
+  return v;
+}
 
 class Bdf2Stepper final : public ReportingStepper {
  public:
@@ -23,18 +39,25 @@ class Bdf2Stepper final : public ReportingStepper {
     xc_.resize(n);
     xp_.resize(n);
     h_next_ = cfg.dt_initial > 0 ? cfg.dt_initial : 1e-3 * cfg.dt;
+    if (cfg.adaptive && explicit_start_max_stages() >= 2) {
+      rk_ = std::make_unique<Rkl2Step>(sys, cfg.rate, cfg.safety);
+      f0_.resize(n);
+      f1_.resize(n);
+      explicit_ = true;
+    }
   }
 
   void initialize(double* u, double t0) override {
     std::vector<double> x(sys_.size());
     sys_.gather(u, x.data());
     sys_.expand(x.data(), t0, u);
-    hist_.clear();
-    hs_.clear();
+    resume(u);
   }
-  void resume(double*) override {
+  void resume(double*) override {  // history and explicit start restart
     hist_.clear();
     hs_.clear();
+    f0_valid_ = false;
+    explicit_ = rk_ != nullptr;
   }
 
   void step(double* u, std::int64_t n) override {
@@ -54,11 +77,17 @@ class Bdf2Stepper final : public ReportingStepper {
         if (rem <= h * (1 + 1e-9)) h = rem;
         else if (rem < 1.5 * h) h = 0.5 * rem;
         while (true) {
-          double err = take(t, h, true);
-          const double p = hist_.size() >= 3 ? 3.0 : 2.0;  // error exponent: (order + 1)
+          if (explicit_ && rk_->stages(h) > explicit_start_max_stages()) explicit_ = false;
+          const bool rk = explicit_;
+          double err = rk ? take_explicit(t, h) : take(t, h, true);
+          const double p = rk || hist_.size() >= 3 ? 3.0 : 2.0;  // error exponent: (order + 1)
           const double fac = !std::isfinite(err) ? 0.25 : err > 0 ? 0.9 * std::pow(err, -1.0 / p) : 2.0;
           if (err <= 1.0) {
             accept();
+            if (rk) {
+              f0_.swap(f1_);  // F(x^{n+1}) is the next explicit step's first stage
+              ++explicit_steps_;
+            }
             t += h;
             dt_min_ = std::min(dt_min_, h);
             dt_max_ = std::max(dt_max_, h);
@@ -81,6 +110,7 @@ class Bdf2Stepper final : public ReportingStepper {
     j["operator_applies"] = sys_.applies();
     j["accepted_steps"] = accepted_;
     if (cfg_.adaptive) {
+      j["rkl2_start_steps"] = explicit_steps_;
       j["rejected_steps"] = rejected_;
       j["dt_min"] = dt_min_;
       j["dt_max"] = dt_max_;
@@ -89,6 +119,18 @@ class Bdf2Stepper final : public ReportingStepper {
   }
 
  private:
+  // Explicit start: xc_ = one RKL2 step from hist_[0] over [t, t + h]; returns its scaled error estimate.
+  double take_explicit(double t, double h) {
+    const std::vector<double>& x0 = hist_[0];
+    if (!f0_valid_) sys_.rhs(x0.data(), t, f0_.data());
+    f0_valid_ = true;
+    const double* y = rk_->take(x0.data(), f0_.data(), t, h, rk_->stages(h));
+    rk_->rhs_of_last(t + h, f1_.data());
+    std::copy(y, y + sys_.size(), xc_.begin());
+    pending_h_ = h;
+    return rk_->error_ratio(x0.data(), f0_.data(), y, f1_.data(), h, cfg_.rtol, cfg_.atol);
+  }
+
   // Computes xc_ = x^{n+1} for the step t -> t + h (history in hist_, steps in hs_). Returns the scaled error
   // estimate (adaptive) or 0.
   double take(double t, double h, bool estimate) {
@@ -128,7 +170,10 @@ class Bdf2Stepper final : public ReportingStepper {
       cp = 0.5;
     }
     std::copy(xp_.begin(), xp_.end(), xc_.begin());
-    KrylovResult r = solver_.solve(1.0, b0 * h, rhs_.data(), xc_.data(), !estimate);
+    // Adaptive: GMRES only needs to resolve the corrector relative to the predictor (the error estimate is
+    // cp (x^C - x^P)): stop at ||r|| <= max(solver.tol ||b||, kPredictorReduction ||r(x^P)||).
+    KrylovResult r = solver_.solve(1.0, b0 * h, rhs_.data(), xc_.data(), !estimate, -1.0,
+                                   estimate ? kPredictorReduction : 0.0);
     pending_h_ = h;
     if (!estimate) return 0.0;
     if (!r.converged) return std::numeric_limits<double>::infinity();
@@ -161,6 +206,10 @@ class Bdf2Stepper final : public ReportingStepper {
   std::deque<std::vector<double>> hist_;  // x^n, x^{n-1}, x^{n-2}
   std::deque<double> hs_;                 // h_{n-1}, h_{n-2} (the steps that produced hist_[0], hist_[1])
   std::vector<double> rhs_, f_, xc_, xp_;
+  std::unique_ptr<Rkl2Step> rk_;  // adaptive: explicit start
+  std::vector<double> f0_, f1_;   // F(x^n), F(x^{n+1}) of the explicit start
+  bool explicit_ = false, f0_valid_ = false;
+  long long explicit_steps_ = 0;
   double h_next_ = 0, pending_h_ = 0;
   double dt_min_ = std::numeric_limits<double>::infinity(), dt_max_ = 0;
   long long accepted_ = 0, rejected_ = 0;

@@ -218,19 +218,25 @@ double family_size(int dim, double m) {
   return c;
 }
 
+// The keys every single-grid benchmark report starts with.
+json bench_header(const char* name, const Setup& s, const BenchOptions& o) {
+  json j;
+  j["benchmark"] = name;
+  j["machine"] = machine_json(o);
+  j["dim"] = o.dim;
+  j["cells"] = o.cells;
+  j["nodes"] = s.g.nodes();
+  j["m"] = s.m();
+  return j;
+}
+
 }  // namespace
 
 json bench_step(const BenchOptions& o) {
   Setup s(o.dim, o.cells, o.threads);
   double plan_s = 0;
   auto [step, fft] = fft_step(s, o, true, &plan_s);
-  json j;
-  j["benchmark"] = "step";
-  j["machine"] = machine_json(o);
-  j["dim"] = o.dim;
-  j["cells"] = o.cells;
-  j["nodes"] = s.g.nodes();
-  j["m"] = s.m();
+  json j = bench_header("step", s, o);
   j["setup_s"] = plan_s;
   j["step"] = stats_json(step);
   j["fft_pair"] = stats_json(fft);
@@ -252,13 +258,7 @@ json bench_direct(const BenchOptions& o) {
   (void)unused;
   std::size_t fam = 0;
   Stats dstep = direct_step(s, o, &fam);
-  json j;
-  j["benchmark"] = "direct";
-  j["machine"] = machine_json(o);
-  j["dim"] = o.dim;
-  j["cells"] = o.cells;
-  j["nodes"] = s.g.nodes();
-  j["m"] = s.m();
+  json j = bench_header("direct", s, o);
   j["family"] = fam;
   j["fft_step"] = stats_json(fstep);
   j["direct_step"] = stats_json(dstep);

@@ -142,7 +142,8 @@ Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, B
   }
   for (const auto& f : faces_) time_dep_ = time_dep_ || !f.value.independent_of("t");
   const std::int64_t px = g.padded_x();
-  for (std::int64_t n : gamma_) {
+  // One Gamma node's map: `emit(terms, data)` gets its Omega terms and boundary-data terms.
+  auto build_node = [&](std::int64_t n, auto&& emit) {
     std::array<std::int64_t, 3> idx{n % px, (n / px) % g.cells[1], n / px / g.cells[1]};
     auto p = node_point(g, idx[0], idx[1], idx[2]);
     std::vector<const Face*> crossed;
@@ -158,18 +159,11 @@ Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, B
       }
     }
     if (crossed.empty()) {
-      bool held = false;
       for (std::size_t c = 0; c < ds.cutouts.size(); ++c)
         if (cut_volume[c] >= 0 && ds.cutouts[c].contains(p, g.dim)) {  // u = g(p, t): no Omega terms
-          data_.push_back({cut_volume[c], p, 1.0});
-          held = true;
-          break;
+          emit(std::vector<Term>{}, std::vector<Builder::D>{{cut_volume[c], p, 1.0}});
+          return;
         }
-      if (held) {
-        ptr_.push_back(std::int64_t(idx_.size()));
-        dptr_.push_back(std::int64_t(data_.size()));
-        continue;
-      }
       for (std::size_t c = 0; c < ds.cutouts.size() && crossed.empty(); ++c) {
         if (!ds.cutouts[c].contains(p, g.dim)) continue;
         double best = 1e300;
@@ -192,15 +186,36 @@ Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, B
       throw RuntimeError(fmt::format("no boundary condition covers the Gamma node at ({}, {}, {})", p[0], p[1], p[2]));
     Builder b{g, d, spec_.mirror, crossed, ids, {}, {}};
     b.expand(0, idx, p, 1.0);
-    for (const auto& t : b.nodes) {
-      idx_.push_back(t.node);
-      w_.push_back(t.w);
-    }
-    ptr_.push_back(std::int64_t(idx_.size()));
-    for (const auto& dt : b.data) data_.push_back({dt.face, dt.p, dt.coef});
-    dptr_.push_back(std::int64_t(data_.size()));
-  }
+    emit(b.nodes, b.data);
+  };
+  // Two passes, so that the flat arrays are allocated at their exact sizes (no push_back doubling).
+  std::size_t n_terms = 0, n_data = 0;
+  for (std::int64_t n : gamma_)
+    build_node(n, [&](const auto& terms, const auto& data) {
+      n_terms += terms.size();
+      n_data += data.size();
+    });
+  ptr_.reserve(gamma_.size() + 1);
+  dptr_.reserve(gamma_.size() + 1);
+  idx_.reserve(n_terms);
+  w_.reserve(n_terms);
+  data_.reserve(n_data);
+  for (std::int64_t n : gamma_)
+    build_node(n, [&](const auto& terms, const auto& data) {
+      for (const auto& t : terms) {
+        idx_.push_back(t.node);
+        w_.push_back(t.w);
+      }
+      ptr_.push_back(std::int64_t(idx_.size()));
+      for (const auto& dt : data) data_.push_back({dt.face, dt.p, dt.coef});
+      dptr_.push_back(std::int64_t(data_.size()));
+    });
   c_.assign(gamma_.size(), 0.0);
+  if (!time_dep_) {  // the offsets are constants: evaluate them now and drop the boundary data (~40 B per Gamma node)
+    set_time(0.0);
+    std::vector<Data>().swap(data_);
+    std::vector<std::int64_t>().swap(dptr_);
+  }
 }
 
 std::size_t Constraints::max_terms() const {
@@ -227,21 +242,31 @@ void Constraints::set_time(double t) {
   }
 }
 
-void Constraints::apply(double* u, double* also) const {
-  const std::int64_t ng = std::int64_t(gamma_.size());
-#pragma omp parallel for num_threads(threads_) schedule(static)
+namespace {
+
+template <class T>
+void apply_maps(const std::vector<std::int64_t>& gamma, const std::vector<std::int64_t>& gap, const std::vector<double>& c,
+                const std::vector<std::int64_t>& ptr, const std::vector<std::int64_t>& idx, const std::vector<double>& w,
+                int threads, T* u, T* also) {
+  const std::int64_t ng = std::int64_t(gamma.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
   for (std::int64_t k = 0; k < ng; ++k) {
-    double v = c_[std::size_t(k)];
-    for (std::int64_t q = ptr_[std::size_t(k)]; q < ptr_[std::size_t(k) + 1]; ++q)
-      v += w_[std::size_t(q)] * u[idx_[std::size_t(q)]];
-    const std::int64_t n = gamma_[std::size_t(k)];
-    u[n] = v;
-    if (also) also[n] = v;
+    double v = c[std::size_t(k)];
+    for (std::int64_t q = ptr[std::size_t(k)]; q < ptr[std::size_t(k) + 1]; ++q) v += w[std::size_t(q)] * double(u[idx[std::size_t(q)]]);
+    const std::int64_t n = gamma[std::size_t(k)];
+    u[n] = T(v);
+    if (also) also[n] = T(v);
   }
-  for (std::int64_t n : gap_) {
-    u[n] = 0.0;
-    if (also) also[n] = 0.0;
+  for (std::int64_t n : gap) {
+    u[n] = T(0);
+    if (also) also[n] = T(0);
   }
 }
+
+}  // namespace
+
+void Constraints::apply(double* u, double* also) const { apply_maps(gamma_, gap_, c_, ptr_, idx_, w_, threads_, u, also); }
+
+void Constraints::apply(float* u) const { apply_maps<float>(gamma_, gap_, c_, ptr_, idx_, w_, threads_, u, nullptr); }
 
 }  // namespace horizon::diffusion

@@ -76,7 +76,7 @@ DevicePlan make_device_plan(const Grid& g, const Kernel& k, double nu, const Dom
     for (std::int64_t n = 0; n < g.spectral_size(); ++n) p.symbol[std::size_t(n)] = fft.spectrum()[n][0] * scale;
   }
   p.fused_a = 1.0 - nu * cfg.dt * p.beta;
-  p.chi = d.chi;
+  p.chi = omega_mask(d);
   p.omega = d.omega;
   p.gamma = c.gamma_nodes();
   p.gap = c.gap_nodes();

@@ -6,15 +6,20 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <limits>
+#include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "horizon/core/expression.hpp"
 #include "horizon/core/output.hpp"
+#include "horizon/core/preflight.hpp"
 #include "horizon/core/version.hpp"
 #include "horizon/diffusion/constraints.hpp"
 #include "horizon/diffusion/domain.hpp"
@@ -29,6 +34,7 @@
 #include "horizon/diffusion/distributed.hpp"
 #include "horizon/diffusion/device_stepper.hpp"
 #include "horizon/diffusion/integrators.hpp"
+#include "horizon/diffusion/preflight.hpp"
 #include "horizon/diffusion/rkl2.hpp"
 #include "horizon/io/checkpoint.hpp"
 #include "horizon/io/field_series.hpp"
@@ -45,20 +51,117 @@ extern "C" void on_signal(int sig) { g_signal.store(sig); }
 
 std::string fmt_g(double v) { return fmt::format("{:.17g}", v); }
 
+/// The blow-up bound is this factor times the largest of 1, max|u0|, the boundary data and t_final max|source|
+/// (docs/reliability.md): far above what the maximum principle allows a stable run, reached within a few dozen
+/// steps by an unstable one (whose error grows geometrically).
+constexpr double kBlowupFactor = 1e6;
+
+/// FNV-1a 64-bit hash of `s` as 16 hex digits (the checkpoint's deck_hash).
+std::string deck_hash(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return fmt::format("{:016x}", h);
+}
+
+/// A deck flattened to key path -> value(s): scalars as one entry, lists of scalars as their elements (marked "[" in
+/// front), maps and other lists recursively ("domain.cutouts[0].radius").
+using FlatDeck = std::map<std::string, std::vector<std::string>>;
+
+void flatten(const YAML::Node& n, const std::string& path, FlatDeck& out, int depth = 0) {
+  if (depth > 64) return;
+  if (n.IsMap()) {
+    if (n.size() == 0) out[path] = {"{}"};
+    for (const auto& kv : n) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
+      flatten(kv.second, path.empty() ? key : path + "." + key, out, depth + 1);
+    }
+  } else if (n.IsSequence()) {
+    bool scalars = true;
+    for (const auto& e : n) scalars = scalars && (e.IsScalar() || e.IsNull());
+    if (scalars) {
+      std::vector<std::string> v{"["};
+      for (const auto& e : n) v.push_back(e.IsScalar() ? e.Scalar() : "~");
+      out[path] = v;
+    } else {
+      for (std::size_t i = 0; i < n.size(); ++i) flatten(n[i], fmt::format("{}[{}]", path, i), out, depth + 1);
+    }
+  } else {
+    out[path] = {n.IsScalar() ? n.Scalar() : std::string("~")};
+  }
+}
+
+/// Equal as text, or as numbers ("1" and "1.0").
+bool same_scalar(const std::string& a, const std::string& b) {
+  if (a == b) return true;
+  char *ea = nullptr, *eb = nullptr;
+  const double x = std::strtod(a.c_str(), &ea), y = std::strtod(b.c_str(), &eb);
+  return !a.empty() && !b.empty() && *ea == '\0' && *eb == '\0' && x == y;
+}
+
+std::string show(const std::vector<std::string>* v) {
+  if (!v) return "absent";
+  if (v->empty() || (*v)[0] != "[") return v->empty() ? std::string() : (*v)[0];
+  return fmt::format("[{}]", fmt::join(v->begin() + 1, v->end(), ", "));
+}
+
+/// The keys in which two resolved decks differ, as "key: A in the checkpoint, B now", skipping `ignored` paths
+/// (a path and everything below it).
+std::vector<std::string> deck_differences(const YAML::Node& then, const YAML::Node& now,
+                                          const std::vector<std::string>& ignored) {
+  FlatDeck a, b;
+  flatten(then, "", a);
+  flatten(now, "", b);
+  std::set<std::string> keys;
+  for (const auto& kv : a) keys.insert(kv.first);
+  for (const auto& kv : b) keys.insert(kv.first);
+  std::vector<std::string> diffs;
+  for (const auto& k : keys) {
+    bool skip = false;
+    for (const auto& ig : ignored)
+      skip = skip || k == ig || k.rfind(ig + ".", 0) == 0 || k.rfind(ig + "[", 0) == 0;
+    if (skip) continue;
+    auto ia = a.find(k), ib = b.find(k);
+    const std::vector<std::string>* va = ia == a.end() ? nullptr : &ia->second;
+    const std::vector<std::string>* vb = ib == b.end() ? nullptr : &ib->second;
+    bool same = va && vb && va->size() == vb->size();
+    for (std::size_t i = 0; same && i < va->size(); ++i) same = same_scalar((*va)[i], (*vb)[i]);
+    if (!same) diffs.push_back(fmt::format("{}: {} in the checkpoint, {} now", k, show(va), show(vb)));
+  }
+  return diffs;
+}
+
+/// "major.minor" of a version string "0.1.0" (the whole string when it has no second dot).
+std::string major_minor(const std::string& v) {
+  auto p = v.find('.');
+  if (p == std::string::npos) return v;
+  auto q = v.find('.', p + 1);
+  return q == std::string::npos ? v : v.substr(0, q);
+}
+
 struct KernelSpec {
   KernelType type = KernelType::conic;
   double c = 1;
   std::optional<Expression> expr;
 };
 
-class DiffusionProblem final : public Problem {
+class DiffusionProblem final : public Problem, public preflight::Preflighted {
  public:
   explicit DiffusionProblem(const DeckNode& root) { read(root); }
   std::filesystem::path output_dir() const override { return out_dir_; }
   nlohmann::json run(const OutputDir& out, const RunOptions& options) override;
+  const preflight::MemoryEstimate& memory_estimate() const override { return memory_; }
+  void check_run(const RunOptions& options) override { load_restart(options); }
 
  private:
   void read(const DeckNode& root);
+  void preflight_memory(const DeckNode& root);
+  /// Reads and checks --restart (version, deck, step); InputError when it cannot continue this deck.
+  void load_restart(const RunOptions& options);
+  /// What a blow-up message says about the step size (the stable explicit limit and what to use).
+  std::string dt_advice() const;
   void read_face(const DeckNode& node, const std::string& key, Face& f);
   Kernel kernel() const { return Kernel(kspec_.type, delta_, kspec_.c, kspec_.expr); }
 
@@ -78,7 +181,7 @@ class DiffusionProblem final : public Problem {
   Integrator integrator_ = Integrator::euler;
   std::string integrator_name_ = "euler";  // euler | rk4 | an advanced_integrators() name | steady
   AdvancedConfig adv_;                     // settings of the rkl2/cn/bdf2/backward_euler/steady solvers
-  double dt_ = 0, t_final_ = 0, dt_limit_ = 0;
+  double dt_ = 0, t_final_ = 0, dt_limit_ = 0, safety_ = 0.9;
   std::int64_t steps_ = 0;
   std::vector<std::array<double, 3>> probes_;
   std::filesystem::path out_dir_;
@@ -86,7 +189,11 @@ class DiffusionProblem final : public Problem {
   bool fields_ = true, slices_ = false;
   std::optional<std::array<std::int64_t, 3>> fd_cells_;  // reference: {type: fd, cells: [...]}
   int threads_ = 0;
-  std::string deck_text_;
+  std::string deck_text_;      ///< checkpoint identity: resolved deck without output, reference, backend, time.t_final
+  std::string deck_resolved_;  ///< the same with time.t_final (stored for the key-by-key restart comparison)
+  preflight::MemoryEstimate memory_;
+  std::optional<io::Checkpoint> restart_;  ///< the checked --restart checkpoint (load_restart)
+  std::optional<std::filesystem::path> restart_path_;
   std::string backend_;  ///< deck key `backend` (docs/gpu.md), "" = auto (mpi under mpirun -np P > 1); --backend overrides
 };
 
@@ -125,6 +232,13 @@ void DiffusionProblem::read(const DeckNode& root) {
   const int dim = int(cells.size());
   for (std::size_t a = 0; a < cells.size(); ++a)
     if (cells[a] < 2) disc.fail_at("cells", fmt::format("cells[{}] = {}: at least 2 nodes per axis", a, cells[a]));
+  {  // index arithmetic and FFTW's int sizes, before anything is sized by the grid
+    Grid lim;
+    lim.dim = dim;
+    for (int a = 0; a < dim; ++a) lim.cells[a] = cells[std::size_t(a)];
+    if (auto why = grid_limit_problem(lim); !why.empty())
+      disc.fail_at("cells", fmt::format("cells [{}]: {}", fmt::join(cells, ", "), why));
+  }
   direct_ = disc.choice("operator", {"fft", "direct"}, "fft") == "direct";
   planner_ = parse_planner(disc.choice("planner", {"measure", "estimate", "patient"}, "measure"));
   precision_ = root.choice("precision", {"double", "float"}, "double") == "float" ? Precision::f32 : Precision::f64;
@@ -345,6 +459,7 @@ void DiffusionProblem::read(const DeckNode& root) {
   bool force = tm.boolean("force_dt", false);
   double safety = tm.number("safety", 0.9);
   if (!(safety > 0 && safety <= 1)) tm.fail_at("safety", "expected 0 < safety <= 1");
+  safety_ = safety;
   std::string dt_text = tm.scalar_text("dt", "auto");
   if (method_ == ConstraintMethod::vp) {
     if (!con.has("penalty")) con.fail_at("penalty", "constraint.method vp needs constraint.penalty (epsilon > 0)");
@@ -353,6 +468,48 @@ void DiffusionProblem::read(const DeckNode& root) {
   } else if (con.has("penalty")) {
     con.fail_at("penalty", "constraint.penalty applies only to constraint.method: vp");
   }
+  // Probes.
+  if (auto pr = root.optional_child("probes")) {
+    if (!pr->is_sequence()) pr->fail("expected a list of points, e.g. [[0.5], [0.2]]");
+    for (std::size_t i = 0; i < pr->size(); ++i) {
+      DeckNode p = pr->at(i);
+      if (!p.is_sequence() || int(p.size()) != dim) p.fail(fmt::format("expected a point with {} coordinates", dim));
+      std::array<double, 3> x{0, 0, 0};
+      for (int a = 0; a < dim; ++a) {
+        x[a] = p.at(std::size_t(a)).as_number();
+        if (x[a] < blo[a] || x[a] > bhi[a]) p.fail(fmt::format("probe outside the box on axis {}", kAxes[a]));
+      }
+      probes_.push_back(x);
+    }
+    pr->mark_all_known();
+  }
+
+  DeckNode out = root.section("output");
+  out_dir_ = out.string("dir", "out/diffusion");
+  if (out_dir_.empty()) out.fail_at("dir", "expected a directory name");
+  every_ = out.integer("every", 0);
+  checkpoint_every_ = out.integer("checkpoint_every", 0);
+  if (every_ < 0) out.fail_at("every", "expected a step count >= 0 (0: initial and final only)");
+  if (checkpoint_every_ < 0) out.fail_at("checkpoint_every", "expected a step count >= 0 (0: none)");
+  fields_ = out.boolean("fields", true);
+  slices_ = out.boolean("slices", false);
+  if (auto ref = root.optional_child("reference")) {  // the local finite-difference reference (Fig. 12)
+    ref->choice("type", {"fd"});
+    std::vector<long long> rc = ref->integers("cells");
+    if (int(rc.size()) != dim) ref->fail_at("cells", fmt::format("expected {} entries, one per axis", dim));
+    std::array<std::int64_t, 3> fc{1, 1, 1};
+    for (int a = 0; a < dim; ++a) {
+      if (rc[std::size_t(a)] < 2) ref->fail_at("cells", "at least 2 cells per axis");
+      fc[std::size_t(a)] = rc[std::size_t(a)];
+    }
+    if (bspec_.volume) ref->fail_at("type", "the fd reference needs local face conditions (boundary.x- ...), not boundary.volume");
+    if (source_ || nonlinear_) ref->fail_at("type", "the fd reference solves u_t = nu lap u: no source, no nonlinear kernel");
+    fd_cells_ = fc;
+  }
+  // Memory preflight: before the stability bound below samples the kernel spectrum (a padded array) and before
+  // run() allocates anything.
+  preflight_memory(root);
+
   double factor = 1;
   if (nonlinear_) {  // F = max|f| max|h| over the nodes at t = 0 with u0 (a heuristic for the linearised rate)
     NodeFunction u0(initial_, grid_, delta_, nu_, 1);
@@ -424,44 +581,6 @@ void DiffusionProblem::read(const DeckNode& root) {
     if (steps_ < 1) steps_ = 1;
   }
 
-  // Probes.
-  if (auto pr = root.optional_child("probes")) {
-    if (!pr->is_sequence()) pr->fail("expected a list of points, e.g. [[0.5], [0.2]]");
-    for (std::size_t i = 0; i < pr->size(); ++i) {
-      DeckNode p = pr->at(i);
-      if (!p.is_sequence() || int(p.size()) != dim) p.fail(fmt::format("expected a point with {} coordinates", dim));
-      std::array<double, 3> x{0, 0, 0};
-      for (int a = 0; a < dim; ++a) {
-        x[a] = p.at(std::size_t(a)).as_number();
-        if (x[a] < blo[a] || x[a] > bhi[a]) p.fail(fmt::format("probe outside the box on axis {}", kAxes[a]));
-      }
-      probes_.push_back(x);
-    }
-    pr->mark_all_known();
-  }
-
-  DeckNode out = root.section("output");
-  out_dir_ = out.string("dir", "out/diffusion");
-  if (out_dir_.empty()) out.fail_at("dir", "expected a directory name");
-  every_ = out.integer("every", 0);
-  checkpoint_every_ = out.integer("checkpoint_every", 0);
-  if (every_ < 0) out.fail_at("every", "expected a step count >= 0 (0: initial and final only)");
-  if (checkpoint_every_ < 0) out.fail_at("checkpoint_every", "expected a step count >= 0 (0: none)");
-  fields_ = out.boolean("fields", true);
-  slices_ = out.boolean("slices", false);
-  if (auto ref = root.optional_child("reference")) {  // the local finite-difference reference (Fig. 12)
-    ref->choice("type", {"fd"});
-    std::vector<long long> rc = ref->integers("cells");
-    if (int(rc.size()) != dim) ref->fail_at("cells", fmt::format("expected {} entries, one per axis", dim));
-    std::array<std::int64_t, 3> fc{1, 1, 1};
-    for (int a = 0; a < dim; ++a) {
-      if (rc[std::size_t(a)] < 2) ref->fail_at("cells", "at least 2 cells per axis");
-      fc[std::size_t(a)] = rc[std::size_t(a)];
-    }
-    if (bspec_.volume) ref->fail_at("type", "the fd reference needs local face conditions (boundary.x- ...), not boundary.volume");
-    if (source_ || nonlinear_) ref->fail_at("type", "the fd reference solves u_t = nu lap u: no source, no nonlinear kernel");
-    fd_cells_ = fc;
-  }
   if (root.has("backend")) {  // cpu | mpi | cuda: an input error when not compiled in or not supported there
     backend_ = root.choice("backend", backend_names());
     if (auto why = backend_unavailable_reason(parse_backend(backend_)); !why.empty()) root.fail_at("backend", why);
@@ -472,17 +591,143 @@ void DiffusionProblem::read(const DeckNode& root) {
         root.fail_at("backend", "backend cuda: precision: float runs on the CPU only (the device computes in double)");
     }
   }
-  // The identity a checkpoint is checked against: the resolved deck without its output settings.
+  // The identity a checkpoint is checked against: the resolved deck without its output settings, and without
+  // time.t_final (a restart may continue to a later time; not in steady mode, where it is the time of the data).
   YAML::Node id = YAML::Clone(root.yaml());
   id.remove("output");
   id.remove("reference");  // does not change u
   id.remove("backend");    // a checkpoint moves between backends
+  deck_resolved_ = YAML::Dump(id);
+  if (integrator_name_ != "steady" && id["time"].IsMap()) id["time"].remove("t_final");
   deck_text_ = YAML::Dump(id);
   if (precision_ == Precision::f32 &&
       (direct_ || nonlinear_ || integrator_name_ != (integrator_ == Integrator::rk4 ? "rk4" : "euler") ||
        !has_fused_fft_stepper(FftStepperConfig{integrator_, method_, dt_, penalty_, 0, planner_, precision_})))
     root.fail_at("precision", "precision: float is available for the linear FFT operator with time.integrator euler "
                               "(constraint ec or vp) or rk4 (ec); use precision: double here");
+}
+
+std::string squeezed(const std::string& s) {
+  std::string r;
+  for (char c : s)
+    if (!std::isspace(static_cast<unsigned char>(c))) r += c;
+  return r;
+}
+
+void DiffusionProblem::preflight_memory(const DeckNode& root) {
+  MemoryModel m;
+  m.grid = grid_;
+  m.integrator = integrator_name_;
+  m.direct = direct_;
+  const bool advanced = integrator_name_ != "euler" && integrator_name_ != "rk4";
+  m.f32 = precision_ == Precision::f32;
+  m.fused = !advanced && !direct_ && !nonlinear_ &&
+            has_fused_fft_stepper(FftStepperConfig{integrator_, method_, 0.0, penalty_, 0, planner_, precision_});
+  m.vp = method_ == ConstraintMethod::vp;
+  m.nonlinear = nonlinear_.has_value();
+  if (nonlinear_) {
+    m.nonlinear_same = squeezed(nonlinear_->f.text()) == squeezed(nonlinear_->h.text());
+    m.f_identity = squeezed(nonlinear_->f.text()) == "u";
+    m.h_identity = squeezed(nonlinear_->h.text()) == "u";
+  }
+  m.source = source_.has_value();
+  m.exact = exact_.has_value();
+  m.volume_bc = bspec_.volume.has_value();
+  m.interpolate = bspec_.mirror == Mirror::interpolate;
+  for (const auto& f : bspec_.outer) m.bc_time = m.bc_time || !f.value.independent_of("t");
+  for (const auto& list : bspec_.cutout_faces)
+    for (const auto& f : list) m.bc_time = m.bc_time || !f.value.independent_of("t");
+  for (const auto& v : bspec_.cutout_volume) m.bc_time = m.bc_time || (v && !v->independent_of("t"));
+  m.krylov_restart = adv_.krylov.restart;
+  m.delta = delta_;
+  auto og = estimate_omega_gamma(grid_, dspec_, delta_);
+  m.omega = og[0];
+  m.gamma = og[1];
+  m.gamma_complement = dspec_.gamma_complement;
+  m.fields = fields_;
+  m.slices = slices_;
+  m.checkpoints = checkpoint_every_ > 0;
+  if (fd_cells_) m.fd_cells = (*fd_cells_)[0] * (*fd_cells_)[1] * (*fd_cells_)[2];
+  memory_ = estimate_memory(m);
+  DeckNode disc = root.child("discretization");
+  preflight::check_memory(
+      disc, "cells",
+      fmt::format("cells [{}] ({} {}, {} operator)",
+                  fmt::join(std::vector<std::int64_t>(grid_.cells.begin(), grid_.cells.begin() + grid_.dim), ", "),
+                  integrator_name_, integrator_name_ == "steady" ? "solve" : "steps", direct_ ? "direct" : "fft"),
+      memory_, "reduce discretization.cells");
+}
+
+std::string DiffusionProblem::dt_advice() const {
+  const bool expl = integrator_name_ == "euler" || integrator_name_ == "rk4";
+  const char* name = integrator_ == Integrator::euler ? "forward Euler" : "RK4";
+  if (expl && dt_ > dt_limit_)
+    return fmt::format("; time.dt = {:.6g} is {:.3g} x the stable limit dt_limit = {:.6g} of {} (time.force_dt: true): "
+                       "use time.dt <= {:.6g} (time.dt: auto gives {:.6g})",
+                       dt_, dt_ / dt_limit_, dt_limit_, name, dt_limit_, safety_ * dt_limit_);
+  if (expl)
+    return fmt::format("; time.dt = {:.6g} is within the stable limit dt_limit = {:.6g} of {} (for a nonlinear kernel "
+                       "that limit is a heuristic: try a smaller time.dt; else check the source and boundary data)",
+                       dt_, dt_limit_, name);
+  return fmt::format("; time.integrator {}, time.dt = {:.6g} (the explicit stable limit would be dt_limit = {:.6g})",
+                     integrator_name_, dt_, dt_limit_);
+}
+
+void DiffusionProblem::load_restart(const RunOptions& options) {
+  if (!options.restart) return;
+  if (restart_ && restart_path_ == *options.restart) return;
+  const std::string where = fmt::format("--restart {}", options.restart->string());
+  io::Checkpoint c;
+  try {
+    c = io::read_checkpoint(*options.restart);
+  } catch (const RuntimeError& e) {  // missing, not a checkpoint, other format version, damaged: bad input
+    throw InputError(fmt::format("{}: {}", where, e.what()));
+  }
+  auto ver = c.strings.find("horizon_version");
+  if (ver == c.strings.end())
+    throw InputError(fmt::format("{}: the checkpoint records no horizon_version (not written by a diffusion run)", where));
+  if (major_minor(ver->second) != major_minor(version()))
+    throw InputError(fmt::format("{}: written by Horizon {}, this is Horizon {}: a checkpoint restarts only with the "
+                                 "same major.minor version", where, ver->second, version()));
+  const char* missing = !c.arrays.count("u")                     ? "/arrays/u"
+                        : !c.integers.count("step")              ? "/integers/step"
+                        : !c.scalars.count("u0_norm")            ? "/scalars/u0_norm"
+                        : !c.scalars.count("max_relative_error") ? "/scalars/max_relative_error"
+                        : !c.strings.count("deck")               ? "/strings/deck"
+                                                                 : nullptr;
+  if (missing) throw InputError(fmt::format("{}: not a diffusion checkpoint ({} is missing)", where, missing));
+  const std::string allowed = integrator_name_ == "steady" ? "only output.* may change"
+                                                           : "only output.* and time.t_final may change";
+  if (auto rd = c.strings.find("deck_resolved"); rd != c.strings.end()) {
+    YAML::Node then;
+    try {
+      then = YAML::Load(rd->second);
+    } catch (const YAML::Exception& e) {
+      throw InputError(fmt::format("{}: the deck stored in the checkpoint does not parse ({})", where, e.what()));
+    }
+    std::vector<std::string> ignored{"output", "reference", "backend"};
+    if (integrator_name_ != "steady") ignored.push_back("time.t_final");
+    auto diffs = deck_differences(then, YAML::Load(deck_resolved_), ignored);
+    if (!diffs.empty()) {
+      const std::size_t shown = std::min<std::size_t>(diffs.size(), 8);
+      throw InputError(fmt::format("{}: the checkpoint was written by a different deck ({} on a restart); it differs "
+                                   "in {}{}", where, allowed,
+                                   fmt::join(std::vector<std::string>(diffs.begin(), diffs.begin() + std::ptrdiff_t(shown)), "; "),
+                                   diffs.size() > shown ? fmt::format(" (and {} more)", diffs.size() - shown) : ""));
+    }
+  } else if (c.strings["deck"] != deck_text_) {  // a checkpoint of the MPI engine, or of an older Horizon
+    throw InputError(fmt::format("{}: the checkpoint was written by a different deck ({} on a restart)", where, allowed));
+  }
+  if (std::int64_t(c.arrays["u"].size()) != grid_.nodes())
+    throw InputError(fmt::format("{}: the checkpoint holds {} values of u, the grid has {} nodes", where,
+                                 c.arrays["u"].size(), grid_.nodes()));
+  const std::int64_t step = c.integers["step"];
+  if (step < 0 || step > steps_)
+    throw InputError(fmt::format("{}: the checkpoint is at step {} (t = {:.6g}), past the end of this run (time.t_final = "
+                                 "{:.6g} is step {}): a restart can only continue to a later time.t_final",
+                                 where, step, double(step) * dt_, t_final_, steps_));
+  restart_ = std::move(c);
+  restart_path_ = *options.restart;
 }
 
 std::int64_t nearest_node(const Grid& g, const std::array<double, 3>& x) {
@@ -496,6 +741,7 @@ std::int64_t nearest_node(const Grid& g, const std::array<double, 3>& x) {
 
 nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();
+  load_restart(options);  // usually done by check_run() before the output directory was opened
   // The backend: the command line's --backend, else the deck's, else auto; never a silent fallback (docs/gpu.md).
   const Backend backend = resolve_run_backend(backend_, options.backend);
   if (backend == Backend::mpi) {  // the slab engine of src/mpi/ (docs/scaling.md)
@@ -526,17 +772,14 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
     dr.fields = fields_;
     dr.threads = threads_;
     dr.deck_text = deck_text_;
+    restart_.reset();  // checked above; rank 0 of the slab engine reads it again and scatters the planes
     return run_mpi(dr, out, options);
   }
   const int threads = options.threads > 0 ? options.threads : threads_;
   const Grid& g = grid_;
-  std::optional<io::Checkpoint> resume;
-  if (options.restart) {
-    resume = io::read_checkpoint(*options.restart);
-    if (resume->strings["deck"] != deck_text_)
-      throw RuntimeError(fmt::format("{}: the checkpoint was written by a different deck", options.restart->string()));
-    import_fft_wisdom(resume->strings["fftw_wisdom"]);
-  }
+  std::optional<io::Checkpoint> resume = std::move(restart_);  // checked by load_restart()
+  restart_.reset();
+  if (resume) import_fft_wisdom(resume->strings["fftw_wisdom"]);
 
   Kernel k = kernel();
   Domain dom = build_domain(g, dspec_, delta_, threads);
@@ -579,24 +822,52 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   const double beta = discrete_beta(g, k);
 
   AlignedBuffer u(g.padded_size());
-  bool host_stale = false;  // device backends: u on the host is behind the device state until downloaded
+  bool host_stale = false;  // steppers that own the state (device, float EC): u is behind until synced
   auto sync_host = [&] {
-    if (device && host_stale) device->download(u.data());
+    if (host_stale) stepper->sync(u.data());
     host_stale = false;
   };
-  NodeFunction u0(initial_, g, delta_, nu_, threads);
-  std::vector<double> scratch(std::size_t(g.padded_size()), 0.0);
-  u0.evaluate(nullptr, 0.0, scratch.data());
-  double u0_norm = 0;
-  for (std::int64_t n : dom.omega) u0_norm = std::max(u0_norm, std::abs(scratch[std::size_t(n)]));
   std::optional<NodeFunction> exact;
   if (exact_) exact.emplace(*exact_, g, delta_, nu_, threads);
+  // Padded values of the exact solution: allocated only when there is one (8 B/node otherwise saved).
+  std::vector<double> scratch(exact ? std::size_t(g.padded_size()) : 0, 0.0);
+
+  // The blow-up bound (docs/reliability.md): kBlowupFactor x the largest of 1, max|u0| on Omega, the boundary data
+  // at t = 0 (the constrained Gamma values of u0) and t_final max|r(x, 0)| (what a source can add). The same on a
+  // restart: it depends on the deck only.
+  auto finite_max = [&](const std::vector<std::int64_t>& nodes, const double* v, const char* what) {
+    double m = 0;
+    for (std::int64_t q : nodes) {
+      if (!std::isfinite(v[q])) {
+        const std::int64_t px = g.padded_x();
+        auto p = node_point(g, q % px, (q / px) % g.cells[1], q / px / g.cells[1]);
+        throw RuntimeError(fmt::format("{} is not finite at t = 0: {} at x = ({})", what, v[q],
+                                       fmt::join(std::vector<double>(p.begin(), p.begin() + g.dim), ", ")));
+      }
+      m = std::max(m, std::abs(v[q]));
+    }
+    return m;
+  };
+  // u serves as the scratch array: the source at t = 0 first, then u0 on Omega (kept: the initial state) and the
+  // constrained Gamma values it implies.
+  double bound_scale = 1.0;
+  if (src) {
+    src->evaluate_at(dom.omega, nullptr, 0.0, u.data());
+    bound_scale = std::max(bound_scale, t_final_ * finite_max(dom.omega, u.data(), "the source"));
+  }
+  NodeFunction u0(initial_, g, delta_, nu_, threads);
+  u0.evaluate_at(dom.omega, nullptr, 0.0, u.data());
+  double u0_norm = finite_max(dom.omega, u.data(), "the initial condition");
+  bound_scale = std::max(bound_scale, u0_norm);
+  cons.set_time(0.0);  // before the stepper's initialize()/resume(), which set their own times
+  cons.apply(u.data());
+  bound_scale = std::max(bound_scale, finite_max(dom.gamma, u.data(), "the boundary data"));
+  const double bound = kBlowupFactor * bound_scale;
 
   std::int64_t n0 = 0;
   double max_err = 0;
   if (resume) {
     const auto& a = resume->arrays["u"];
-    if (std::int64_t(a.size()) != g.nodes()) throw RuntimeError("checkpoint field size does not match the grid");
     for (std::int64_t l = 0, q = 0; l < g.cells[2]; ++l)
       for (std::int64_t j = 0; j < g.cells[1]; ++j)
         for (std::int64_t i = 0; i < g.cells[0]; ++i) u[g.padded_index(i, j, l)] = a[std::size_t(q++)];
@@ -604,9 +875,9 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
     max_err = resume->scalars["max_relative_error"];
     u0_norm = resume->scalars["u0_norm"];
     stepper->resume(u.data());
+    resume.reset();  // the field is in u now
   } else {
-    for (std::int64_t n : dom.omega) u[n] = scratch[std::size_t(n)];
-    stepper->initialize(u.data(), 0.0);
+    stepper->initialize(u.data(), 0.0);  // u holds u0 on Omega (above)
   }
 
   std::vector<std::int64_t> probe_idx;
@@ -700,6 +971,7 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
       const double e = device->max_abs_error(scratch.data());
       return u0_norm > 0 ? e / u0_norm : e;
     }
+    sync_host();  // a float state: written to u first
     exact->evaluate_at(dom.omega, nullptr, t, scratch.data());
     double e = 0;
     for (std::int64_t n : dom.omega) e = std::max(e, std::abs(u[n] - scratch[std::size_t(n)]));
@@ -729,15 +1001,16 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
       outputs.push_back({{"step", step}, {"t", t}, {"file", name}});
     } else {
       std::vector<double> err;
-      std::vector<io::FieldView> views{{"u", u.data(), g.padded_x()}, {"omega", dom.chi.data(), g.padded_x()}};
+      auto in_omega_at = [&](std::int64_t n) { return dom.kind[std::size_t(n)] == NodeKind::omega ? 1.0 : 0.0; };
+      std::vector<io::FieldView> views{{"u", u.data(), g.padded_x()}, {"omega", nullptr, g.padded_x(), in_omega_at}};
       if (exact) {
-        err.assign(scratch.size(), 0.0);
+        err.assign(std::size_t(g.padded_size()), 0.0);
         for (std::int64_t n : dom.omega) err[std::size_t(n)] = (u[n] - scratch[std::size_t(n)]) / (u0_norm > 0 ? u0_norm : 1);
         views.push_back({"error", err.data(), g.padded_x()});
       }
       std::vector<double> diff;
       if (fd) {
-        diff.assign(scratch.size(), 0.0);
+        diff.assign(std::size_t(g.padded_size()), 0.0);
         for (std::int64_t n : dom.omega) diff[std::size_t(n)] = u[n] - fdv[std::size_t(n)];
         views.push_back({"u_fd", fdv.data(), g.padded_x()});
         views.push_back({"difference", diff.data(), g.padded_x()});
@@ -759,15 +1032,38 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
     c.scalars["max_relative_error"] = max_err;
     c.scalars["u0_norm"] = u0_norm;
     c.strings["deck"] = deck_text_;
+    c.strings["deck_resolved"] = deck_resolved_;
+    c.strings["deck_hash"] = deck_hash(deck_text_);
     c.strings["fftw_wisdom"] = export_fft_wisdom();
     c.strings["horizon_version"] = version();
     io::write_checkpoint(out.file(name), c);
   };
+  // The solution check at output times, checkpoints and the end: "" when u is finite on Omega and within the
+  // blow-up bound, else the failure reason (naming the step, the time and the stable dt).
+  auto check_solution = [&](std::int64_t step, double t) -> std::string {
+    sync_host();
+    double mx = 0;
+    for (std::int64_t q : dom.omega) {
+      const double v = u[q];
+      if (!std::isfinite(v)) {
+        const std::int64_t px = g.padded_x();
+        auto p = node_point(g, q % px, (q / px) % g.cells[1], q / px / g.cells[1]);
+        return fmt::format("the solution is not finite at step {} (t = {:.6g}): u = {} at x = ({}){}", step, t, v,
+                           fmt::join(std::vector<double>(p.begin(), p.begin() + g.dim), ", "), dt_advice());
+      }
+      mx = std::max(mx, std::abs(v));
+    }
+    if (mx > bound)
+      return fmt::format("the solution blew up at step {} (t = {:.6g}): max|u| on Omega = {:.6g} exceeds the bound "
+                         "{:.6g} ({:g} x {:.6g}, the largest of 1, |u0|, the boundary data and t_final |source|){}",
+                         step, t, mx, bound, kBlowupFactor, bound_scale, dt_advice());
+    return {};
+  };
   auto record_probes = [&](std::int64_t step, double t) {
     if (probe_idx.empty()) return;
     probe_csv << step << ',' << fmt_g(t);
-    if (device && host_stale) {
-      for (double v : device->gather(probe_idx)) probe_csv << ',' << fmt_g(v);
+    if (host_stale) {
+      for (double v : stepper->gather(u.data(), probe_idx)) probe_csv << ',' << fmt_g(v);
     } else {
       for (auto n : probe_idx) probe_csv << ',' << fmt_g(u[n]);
     }
@@ -788,23 +1084,42 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   const auto loop_start = last_report;
   std::int64_t n = n0;
   int sig = 0;
-  std::string checkpoint_file;
+  std::string checkpoint_file;  // the latest checkpoint written (every one passed check_solution first)
+  std::int64_t checkpoint_step = -1;
+  std::string failure;          // why the run failed ("" while it has not)
   for (; n < steps_; ++n) {
     stepper->step(u.data(), n);
-    host_stale = device != nullptr;
+    host_stale = stepper->owns_state();
     const std::int64_t s = n + 1;
     const double t = double(s) * dt_;
     if (exact) {
       double e = error_now(t);
-      if (!std::isfinite(e)) throw RuntimeError(fmt::format("the solution blew up at step {} (t = {})", s, t));
+      if (!std::isfinite(e)) {  // the same failure path as the output-time check
+        failure = check_solution(s, t);
+        if (failure.empty())
+          failure = fmt::format("the error against the exact solution is not finite at step {} (t = {:.6g}){}", s, t,
+                                dt_advice());
+        ++n;
+        break;
+      }
       max_err = std::max(max_err, e);
       if (every_ > 0 && s % every_ == 0) error_history.push_back({{"step", s}, {"t", t}, {"error", e}});
     }
     record_probes(s, t);
-    if (every_ > 0 && s % every_ == 0 && s != steps_) write_output(s, t);
-    if (checkpoint_every_ > 0 && s % checkpoint_every_ == 0) {
+    const bool at_output = every_ > 0 && s % every_ == 0;
+    const bool at_checkpoint = checkpoint_every_ > 0 && s % checkpoint_every_ == 0;
+    if (at_output || at_checkpoint) {
+      failure = check_solution(s, t);
+      if (!failure.empty()) {
+        ++n;
+        break;
+      }
+    }
+    if (at_output && s != steps_) write_output(s, t);
+    if (at_checkpoint) {
       checkpoint_file = fmt::format("checkpoint_{:06d}.h5", s);
       checkpoint(s, checkpoint_file);
+      checkpoint_step = s;
     }
     if (progress) {
       auto now = std::chrono::steady_clock::now();
@@ -824,13 +1139,26 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   }
   std::signal(SIGINT, old_int);
   std::signal(SIGTERM, old_term);
-  if (progress && sig) std::fprintf(stderr, "\n");
   const std::int64_t done = n;
   const double t_end = double(done) * dt_;
+  if (failure.empty()) failure = check_solution(done, t_end);  // at the end, and never checkpoint a bad state
+  if (progress && (sig || !failure.empty())) std::fprintf(stderr, "\n");
 
   nlohmann::json summary;
   summary["problem"] = "diffusion";
-  if (sig) {
+  if (!failure.empty()) {
+    summary["status"] = "failed";
+    summary["exit_code"] = int(kExitRuntime);
+    summary["failed_at_step"] = done;
+    if (!checkpoint_file.empty()) {
+      summary["last_good_checkpoint"] = checkpoint_file;
+      summary["last_good_step"] = checkpoint_step;
+      failure += fmt::format("; the last good checkpoint is {} (step {})", checkpoint_file, checkpoint_step);
+    } else if (checkpoint_every_ > 0) {
+      failure += "; no checkpoint was written before the failure";
+    }
+    summary["reason"] = failure;
+  } else if (sig) {
     checkpoint_file = "checkpoint_interrupted.h5";
     checkpoint(done, checkpoint_file);
     summary["status"] = "interrupted";
@@ -848,6 +1176,7 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   if (device) {
     mean = device->engine().sum_omega(Slot::u);
   } else {
+    sync_host();
     for (std::int64_t q : dom.omega) mean += u[q];
   }
   sync_host();
@@ -862,6 +1191,8 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   summary["restarted_from_step"] = n0;
   summary["dt"] = dt_;
   summary["dt_limit"] = dt_limit_;
+  summary["blowup_bound"] = bound;
+  summary["memory_estimate_bytes"] = memory_.bytes();
   summary["t_final"] = t_end;
   summary["beta"] = beta;
   summary["beta_eq46_dt"] = 1.0 / (nu_ * beta);

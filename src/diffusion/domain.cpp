@@ -43,17 +43,21 @@ bool in_omega(const Grid& g, const DomainSpec& s, const std::array<double, 3>& p
   return true;
 }
 
+std::vector<double> omega_mask(const Domain& d) {
+  std::vector<double> chi(d.kind.size(), 0.0);
+  for (std::int64_t n : d.omega) chi[std::size_t(n)] = 1.0;
+  return chi;
+}
+
 Domain build_domain(const Grid& g, const DomainSpec& s, double delta, int threads) {
   Domain d;
   d.kind.assign(std::size_t(g.padded_size()), NodeKind::gap);
-  d.chi.assign(std::size_t(g.padded_size()), 0.0);
   for (std::int64_t l = 0; l < g.cells[2]; ++l)
     for (std::int64_t j = 0; j < g.cells[1]; ++j)
       for (std::int64_t i = 0; i < g.cells[0]; ++i)
         if (in_omega(g, s, node_point(g, i, j, l))) {
           auto n = std::size_t(g.padded_index(i, j, l));
           d.kind[n] = NodeKind::omega;
-          d.chi[n] = 1.0;
         }
   if (s.gamma_complement) {
     for (std::int64_t l = 0; l < g.cells[2]; ++l)
@@ -66,11 +70,8 @@ Domain build_domain(const Grid& g, const DomainSpec& s, double delta, int thread
     // Dilation: count of Omega nodes within delta = (ball * chi), by FFT; Gamma where the count is >= 1.
     AlignedBuffer ball(g.padded_size()), mask(g.padded_size());
     FftPair fb(g, ball.data(), threads, Planner::estimate), fm(g, mask.data(), threads, Planner::estimate);
-    std::vector<double> b = sample_kernel(g, Kernel(KernelType::constant, delta, 1.0));
-    for (std::int64_t n = 0; n < g.padded_size(); ++n) {
-      ball[n] = b[std::size_t(n)];
-      mask[n] = d.chi[std::size_t(n)];
-    }
+    sample_kernel_into(g, Kernel(KernelType::constant, delta, 1.0), ball.data());
+    for (std::int64_t n = 0; n < g.padded_size(); ++n) mask[n] = d.kind[std::size_t(n)] == NodeKind::omega ? 1.0 : 0.0;
     fb.forward();
     fm.forward();
     for (std::int64_t k = 0; k < g.spectral_size(); ++k) {
@@ -87,6 +88,13 @@ Domain build_domain(const Grid& g, const DomainSpec& s, double delta, int thread
           if (d.kind[n] != NodeKind::omega && mask[std::int64_t(n)] > 0.5) d.kind[n] = NodeKind::gamma;
         }
   }
+  std::array<std::size_t, 3> count{0, 0, 0};  // exact sizes first: push_back's doubling would waste up to 8 B/node
+  for (std::int64_t l = 0; l < g.cells[2]; ++l)
+    for (std::int64_t j = 0; j < g.cells[1]; ++j)
+      for (std::int64_t i = 0; i < g.cells[0]; ++i) ++count[std::size_t(d.kind[std::size_t(g.padded_index(i, j, l))])];
+  d.omega.reserve(count[0]);
+  d.gamma.reserve(count[1]);
+  d.gap.reserve(count[2]);
   for (std::int64_t l = 0; l < g.cells[2]; ++l)
     for (std::int64_t j = 0; j < g.cells[1]; ++j)
       for (std::int64_t i = 0; i < g.cells[0]; ++i) {

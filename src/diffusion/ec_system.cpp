@@ -39,6 +39,17 @@ void EcSystem::expand(const double* x, double t, double* u) {
   c_.apply(u);
 }
 
+void EcSystem::apply_field(double t) {
+  constraints_at(t);
+  c_.apply(U_.data());
+  op_.apply(U_.data(), LU_.data(), t);
+  ++applies_;
+  if (src_ && (src_->depends_on_time() ? t != t_r_ : t_r_ == -1e300)) {
+    src_->evaluate_at(d_.omega, nullptr, t, r_.data());
+    t_r_ = t;
+  }
+}
+
 void EcSystem::rhs_field(const double* U, double t, double* f) {
   op_.apply(U, LU_.data(), t);
   ++applies_;
@@ -62,10 +73,19 @@ void EcSystem::rhs(const double* x, double t, double* f) {
 }
 
 void EcSystem::forcing(double t, double* f) {
+  const bool constant = !c_.depends_on_time() && (!src_ || !src_->depends_on_time());
+  if (constant && f0_ready_) {
+    std::copy(f0_.begin(), f0_.end(), f);
+    return;
+  }
   std::fill(U_.data(), U_.data() + g_.padded_size(), 0.0);
   constraints_at(t);
   c_.apply(U_.data());
   rhs_field(U_.data(), t, f);
+  if (constant) {
+    f0_.assign(f, f + d_.omega.size());
+    f0_ready_ = true;
+  }
 }
 
 void EcSystem::jacobian(const double* x, double* y) {
@@ -105,17 +125,26 @@ PeriodicPreconditioner::PeriodicPreconditioner(const Grid& g, const Kernel& k, d
 
 void PeriodicPreconditioner::set_shift(double a, double b) {
   const double inv_n = 1.0 / double(g_.nodes());
-  // Smallest nonzero |nu (beta - mu_hat)| (regularises the k = 0 mode of the pure operator).
-  double dmin = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 1; k < sym_.size(); ++k) {
-    double dk = nu_ * (beta_ - sym_[k]);
-    if (dk > 1e-12 * nu_ * beta_) dmin = std::min(dmin, dk);
+  if (dk_.empty()) {  // -eigenvalues nu (beta - mu_hat_k) >= 0 of the periodic operator, and the smallest nonzero one
+    dk_.resize(sym_.size());
+    dmin_ = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < sym_.size(); ++k) {
+      dk_[k] = nu_ * (beta_ - sym_[k]);
+      if (k > 0 && dk_[k] > 1e-12 * nu_ * beta_) dmin_ = std::min(dmin_, dk_[k]);
+    }
+    if (!std::isfinite(dmin_)) dmin_ = nu_ * beta_;  // regularises the k = 0 mode of the pure operator
   }
-  if (!std::isfinite(dmin)) dmin = nu_ * beta_;
-  for (std::size_t k = 0; k < sym_.size(); ++k) {
-    double dk = nu_ * (beta_ - sym_[k]);  // >= 0: -eigenvalue of the periodic operator
-    if (a == 0.0 && (k == 0 || dk < dmin)) dk = dmin;
-    mult_[k] = inv_n / (a + b * dk);
+  const std::size_t ns = sym_.size();
+  if (a == 0.0) {
+    for (std::size_t k = 0; k < ns; ++k) {
+      const double dk = (k == 0 || dk_[k] < dmin_) ? dmin_ : dk_[k];
+      mult_[k] = inv_n / (a + b * dk);
+    }
+  } else {
+    const double* d = dk_.data();
+    double* m = mult_.data();
+#pragma omp parallel for simd num_threads(threads_) schedule(static)
+    for (std::size_t k = 0; k < ns; ++k) m[k] = inv_n / (a + b * d[k]);
   }
 }
 

@@ -89,6 +89,28 @@ class FftLinearStepper final : public Stepper {
     resume(u);
   }
 
+  // Float EC keeps the state in work_ between steps (u is written by sync() only): no double pass per step.
+  bool owns_state() const override { return kFloat && cfg_.method == ConstraintMethod::ec; }
+
+  void sync(double* u) override {
+    if (!owns_state()) return;
+    const T* b = work_.data();
+    const std::int64_t nx = g_.cells[0], px = g_.padded_x(), rows = g_.cells[1] * g_.cells[2];
+#pragma omp parallel for num_threads(th_) schedule(static)
+    for (std::int64_t row = 0; row < rows; ++row) {
+      for (std::int64_t i = row * px; i < row * px + nx; ++i) u[i] = double(b[i]);
+      for (std::int64_t i = row * px + nx; i < (row + 1) * px; ++i) u[i] = 0.0;
+    }
+  }
+
+  std::vector<double> gather(const double* u, const std::vector<std::int64_t>& nodes) override {
+    if (!owns_state()) return Stepper::gather(u, nodes);
+    std::vector<double> v;
+    v.reserve(nodes.size());
+    for (std::int64_t n : nodes) v.push_back(double(work_[n]));
+    return v;
+  }
+
   void resume(double* u) override {
     const std::int64_t np = g_.padded_size();
     if (work_.size()) std::copy(u, u + np, work_.data());
@@ -156,13 +178,15 @@ class FftLinearStepper final : public Stepper {
     convolve(b);  // b = u + dt L u on every node
     const double* r = src_ ? r_.data() : nullptr;
     const std::int64_t nx = g_.cells[0], px = g_.padded_x(), rows = g_.cells[1] * g_.cells[2];
-    // The one real pass (only needed with a source, or in float to write the double state).
-    if (r || kFloat) {
+    // The one real pass: only with a source, or for float VP, which writes the double state every step (float EC
+    // keeps its state in b, written to u by sync()).
+    if (r || (kFloat && vp)) {
       for_spans(spans_.omega, th_, [&](std::int64_t lo, std::int64_t hi) {
         if (r)
           for (std::int64_t i = lo; i < hi; ++i) b[i] += T(dt * r[i]);
         if constexpr (kFloat)
-          for (std::int64_t i = lo; i < hi; ++i) u[i] = double(b[i]);
+          if (vp)
+            for (std::int64_t i = lo; i < hi; ++i) u[i] = double(b[i]);
       });
     }
     if (vp) {
@@ -184,11 +208,8 @@ class FftLinearStepper final : public Stepper {
       }
     } else {
       c_.set_time(t + dt);
-      c_.apply(u);  // Gamma from the new interior; Lambda = 0 (double: u IS b)
-      if constexpr (kFloat) {
-        for (std::int64_t m : d_.gamma) b[m] = T(u[m]);
-        for_spans(spans_.gap, th_, [&](std::int64_t lo, std::int64_t hi) { std::fill(b + lo, b + hi, T(0)); });
-      }
+      if constexpr (kFloat) c_.apply(b);  // Gamma from the new interior; Lambda = 0 (float: on the state b)
+      else c_.apply(u);                   // (double: u IS b)
     }
     if constexpr (!kFloat) {  // c2r left the padding undefined: keep the state clean
 #pragma omp parallel for num_threads(th_) schedule(static)
@@ -200,7 +221,8 @@ class FftLinearStepper final : public Stepper {
   // Classical RK4, stages at t, t + dt/2, t + dt/2, t + dt. One fused pass per stage over Omega (EC) or all
   // nodes (VP): k = L U + r; acc += c k; next stage U = u + h k (last stage: u += dt/6 (acc + k)).
   // b (= work_) holds the stage vector and is transformed in place. EC: constraints at each stage time.
-  // Float: the base u^n is kept in float (base_) and the double u serves as the stage copy for the constraints.
+  // Float (EC only): the base u^n is kept in float (base_), the constraints act on the float stage b, and u is
+  // left to sync().
   void rk4(double* u, std::int64_t n) {
     const double dt = cfg_.dt, t = double(n) * dt;
     const bool vp = cfg_.method == ConstraintMethod::vp;
@@ -230,7 +252,6 @@ class FftLinearStepper final : public Stepper {
           } else {
             b[i] = T(base[i]) + h * (A[i] + k);
           }
-          if constexpr (kFloat) u[i] = double(b[i]);
         }
         if constexpr (kFloat) {
           if (s == 3) std::copy(b + lo, b + hi, base_.data() + lo);
@@ -247,9 +268,7 @@ class FftLinearStepper final : public Stepper {
       for_spans(spans_.omega, th_, [&](std::int64_t lo, std::int64_t hi) { pass(lo, hi, r != nullptr); });
       c_.set_time(s < 3 ? ts[s + 1] : t + dt);
       if constexpr (kFloat) {
-        c_.apply(u);  // u holds the stage's (or, last, the new) Omega values
-        for (std::int64_t m : d_.gamma) b[m] = T(u[m]);
-        for_spans(spans_.gap, th_, [&](std::int64_t lo, std::int64_t hi) { std::fill(b + lo, b + hi, T(0)); });
+        c_.apply(b);  // b holds the stage's (or, last, the new) Omega values; the float state stays in b
       } else {
         c_.apply(b, s == 3 ? u : nullptr);
       }

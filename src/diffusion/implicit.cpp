@@ -11,21 +11,25 @@
 namespace horizon::diffusion {
 
 ShiftedSolver::ShiftedSolver(EcSystem& sys, PeriodicPreconditioner& pc, const KrylovSettings& s)
-    : sys_(sys), pc_(pc), s_(s), tmp_(sys.size()) {}
+    : sys_(sys), pc_(pc), s_(s), gmres_(sys.size(), s, sys.threads()) {}
 
-KrylovResult ShiftedSolver::solve(double a, double b, const double* rhs, double* x, bool throw_on_failure) {
+KrylovResult ShiftedSolver::solve(double a, double b, const double* rhs, double* x, bool throw_on_failure, double tol,
+                                  double initial_factor) {
   if (a != a_ || b != b_) {
     pc_.set_shift(a, b);
     a_ = a;
     b_ = b;
   }
-  const std::size_t n = sys_.size();
+  const std::int64_t n = std::int64_t(sys_.size());
+  const int th = sys_.threads();
   auto A = [&](const double* v, double* y) {
     sys_.jacobian(v, y);
-    for (std::size_t i = 0; i < n; ++i) y[i] = a * v[i] - b * y[i];
+#pragma omp parallel for num_threads(th) schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) y[i] = a * v[i] - b * y[i];
   };
   auto M = [&](const double* v, double* z) { pc_.apply(v, z); };
-  KrylovResult r = gmres(n, A, M, rhs, x, s_, sys_.threads());
+  const double use_tol = tol > 0 ? tol : s_.tol;
+  KrylovResult r = gmres_.solve(A, M, rhs, x, use_tol, initial_factor);
   ++solves_;
   total_ += r.iterations;
   max_ = std::max(max_, r.iterations);
@@ -33,7 +37,7 @@ KrylovResult ShiftedSolver::solve(double a, double b, const double* rhs, double*
   if (!r.converged && throw_on_failure)
     throw RuntimeError(fmt::format("GMRES did not converge in {} iterations (relative residual {:.3e} > solver.tol {:.3e}); "
                                    "raise solver.max_iterations or solver.restart, or reduce time.dt",
-                                   r.iterations, r.relative_residual, s_.tol));
+                                   r.iterations, r.relative_residual, use_tol));
   return r;
 }
 

@@ -4,7 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
+
+#include <fmt/format.h>
+
+#include "horizon/core/errors.hpp"
 
 namespace horizon::diffusion {
 
@@ -14,99 +19,203 @@ int rkl2_stages(double rate, double dt, double safety) {
   return std::max(s, 2);
 }
 
+Rkl2Step::Rkl2Step(EcSystem& sys, double rate, double safety) : sys_(sys), rate_(rate), safety_(safety) {
+  for (auto* v : {&a_, &b_, &c_}) v->resize(sys.size());
+}
+
+const Rkl2Step::Coefficients& Rkl2Step::coefficients(int s) {
+  auto it = cache_.find(s);
+  if (it != cache_.end()) return it->second;
+  Coefficients c;
+  std::vector<double> b(std::size_t(s + 1));
+  for (int j = 0; j <= s; ++j) b[std::size_t(j)] = j <= 2 ? 1.0 / 3.0 : (double(j) * j + j - 2.0) / (2.0 * j * (j + 1.0));
+  const double w1 = 4.0 / (double(s) * s + s - 2.0);
+  c.mu.assign(std::size_t(s + 1), 0.0);
+  c.nu = c.mu;
+  c.mt = c.mu;
+  c.gt = c.mu;
+  c.ct = c.mu;
+  c.mt[1] = b[1] * w1;
+  c.ct[0] = 0.0;
+  c.ct[1] = c.mt[1];
+  for (int j = 2; j <= s; ++j) {
+    const std::size_t J = std::size_t(j);
+    c.mu[J] = (2.0 * j - 1.0) / j * b[J] / b[J - 1];
+    c.nu[J] = -(j - 1.0) / j * b[J] / b[J - 2];
+    c.mt[J] = c.mu[J] * w1;
+    c.gt[J] = -(1.0 - b[J - 1]) * c.mt[J];
+    // Stage times from the same recurrence applied to u' = 1 (exact for the time variable).
+    c.ct[J] = c.mu[J] * c.ct[J - 1] + c.nu[J] * c.ct[J - 2] + c.mt[J] + c.gt[J];
+  }
+  return cache_.emplace(s, std::move(c)).first->second;
+}
+
+const double* Rkl2Step::take(const double* y0, const double* f0, double t, double h, int s) {
+  const Coefficients& C = coefficients(s);
+  const std::int64_t N = std::int64_t(sys_.size());
+  const int th = sys_.threads();
+  const std::int64_t* om = sys_.domain().omega.data();
+  double* U = sys_.field();
+  // Y1 = Y0 + mu~_1 h F(Y0); a = Y_{j-2}, b = Y_{j-1}, c = Y_j.
+  double *ym2 = a_.data(), *ym1 = b_.data(), *yj = c_.data();
+  {
+    const double m1 = C.mt[1] * h;
+#pragma omp parallel for num_threads(th) schedule(static)
+    for (std::int64_t i = 0; i < N; ++i) {
+      ym2[i] = y0[i];
+      const double v = y0[i] + m1 * f0[i];
+      ym1[i] = v;
+      U[om[i]] = v;
+    }
+  }
+  for (int j = 2; j <= s; ++j) {
+    sys_.apply_field(t + C.ct[std::size_t(j - 1)] * h);  // constraints on Y_{j-1} at its stage time, F(Y_{j-1})
+    const double* LU = sys_.applied();
+    const double* r = sys_.source();
+    const double mu = C.mu[std::size_t(j)], nv = C.nu[std::size_t(j)], c0 = 1.0 - mu - nv;
+    const double mtd = C.mt[std::size_t(j)] * h, gtd = C.gt[std::size_t(j)] * h;
+    if (r) {
+#pragma omp parallel for num_threads(th) schedule(static)
+      for (std::int64_t i = 0; i < N; ++i) {
+        const std::int64_t p = om[i];
+        const double v = mu * ym1[i] + nv * ym2[i] + c0 * y0[i] + mtd * (LU[p] + r[p]) + gtd * f0[i];
+        yj[i] = v;
+        U[p] = v;
+      }
+    } else {
+#pragma omp parallel for num_threads(th) schedule(static)
+      for (std::int64_t i = 0; i < N; ++i) {
+        const std::int64_t p = om[i];
+        const double v = mu * ym1[i] + nv * ym2[i] + c0 * y0[i] + mtd * LU[p] + gtd * f0[i];
+        yj[i] = v;
+        U[p] = v;
+      }
+    }
+    double* tmp = ym2;
+    ym2 = ym1;
+    ym1 = yj;
+    yj = tmp;
+  }
+  return ym1;
+}
+
+void Rkl2Step::rhs_of_last(double t, double* f) {
+  sys_.apply_field(t);
+  const double* LU = sys_.applied();
+  const double* r = sys_.source();
+  const std::int64_t N = std::int64_t(sys_.size());
+  const std::int64_t* om = sys_.domain().omega.data();
+#pragma omp parallel for num_threads(sys_.threads()) schedule(static)
+  for (std::int64_t i = 0; i < N; ++i) f[i] = LU[om[i]] + (r ? r[om[i]] : 0.0);
+}
+
+double Rkl2Step::error_ratio(const double* y0, const double* f0, const double* y, const double* f1, double h,
+                             double rtol, double atol) const {
+  const std::int64_t N = std::int64_t(sys_.size());
+  const double c6 = 6.0 * h;
+  double err = 0;
+#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static) reduction(max : err)
+  for (std::int64_t i = 0; i < N; ++i) {
+    const double est = (12.0 * (y0[i] - y[i]) + c6 * (f0[i] + f1[i])) * (1.0 / 15.0);
+    const double sc = atol + rtol * std::max(std::abs(y0[i]), std::abs(y[i]));
+    err = std::max(err, std::abs(est) / sc);
+  }
+  return err;
+}
+
 namespace {
 
 class Rkl2Stepper final : public ReportingStepper {
  public:
-  Rkl2Stepper(EcSystem& sys, const AdvancedConfig& cfg) : sys_(sys), cfg_(cfg) {
-    s_ = std::max(rkl2_stages(cfg.rate, cfg.dt, cfg.safety), cfg.stages);
-    const std::size_t n = sys.size();
-    y0_.resize(n);
-    f0_.resize(n);
-    a_.resize(n);
-    b_.resize(n);
-    c_.resize(n);
-    f_.resize(n);
-    coefficients();
+  Rkl2Stepper(EcSystem& sys, const AdvancedConfig& cfg) : sys_(sys), cfg_(cfg), rk_(sys, cfg.rate, cfg.safety) {
+    s_ = std::max(rk_.stages(cfg.dt), cfg.stages);
+    y0_.resize(sys.size());
+    f0_.resize(sys.size());
+    if (cfg.adaptive) f1_.resize(sys.size());
+    h_next_ = cfg.dt_initial > 0 ? cfg.dt_initial : std::min(cfg.dt, 1.0 / std::max(cfg.rate, 1e-300));
   }
 
   void initialize(double* u, double t0) override {
     sys_.gather(u, y0_.data());
     sys_.expand(y0_.data(), t0, u);
+    f0_valid_ = false;
   }
-  void resume(double*) override {}
+  void resume(double*) override { f0_valid_ = false; }
 
   void step(double* u, std::int64_t n) override {
-    const double dt = cfg_.dt, t = double(n) * dt;
-    const std::size_t N = sys_.size();
-    const int th = sys_.threads();
+    const double dt = cfg_.dt, T0 = double(n) * dt, T1 = double(n + 1) * dt;
     sys_.gather(u, y0_.data());
-    sys_.rhs(y0_.data(), t, f0_.data());
-    // Y1 = Y0 + mu~_1 dt F(Y0); a = Y_{j-2}, b = Y_{j-1}, c = Y_j.
-    double *ym2 = a_.data(), *ym1 = b_.data(), *yj = c_.data();
-    const double* y0 = y0_.data();
-    const double* f0 = f0_.data();
-    double* f = f_.data();
-    {
-      const double m1 = mt_[1] * dt;
-#pragma omp parallel for num_threads(th) schedule(static)
-      for (std::int64_t i = 0; i < std::int64_t(N); ++i) {
-        ym2[i] = y0[i];
-        ym1[i] = y0[i] + m1 * f0[i];
+    if (!cfg_.adaptive) {
+      sys_.rhs(y0_.data(), T0, f0_.data());
+      const double* y = rk_.take(y0_.data(), f0_.data(), T0, dt, s_);
+      sys_.expand(y, T1, u);  // c_s = 1
+      ++steps_;
+      return;
+    }
+    // Adaptive: F(y^{n+1}) of an accepted step is the next step's first stage (FSAL).
+    if (!f0_valid_) sys_.rhs(y0_.data(), T0, f0_.data());
+    f0_valid_ = true;
+    const std::size_t N = sys_.size();
+    double t = T0;
+    while (t < T1 - 1e-12 * dt) {
+      double h = std::min(h_next_, dt);
+      const double rem = T1 - t;
+      if (rem <= h * (1 + 1e-9)) h = rem;
+      else if (rem < 1.5 * h) h = 0.5 * rem;
+      while (true) {
+        const int s = rk_.stages(h);
+        const double* y = rk_.take(y0_.data(), f0_.data(), t, h, s);
+        rk_.rhs_of_last(t + h, f1_.data());
+        const double err = rk_.error_ratio(y0_.data(), f0_.data(), y, f1_.data(), h, cfg_.rtol, cfg_.atol);
+        const double fac = !std::isfinite(err) ? 0.1 : err > 0 ? 0.8 * std::pow(err, -1.0 / 3.0) : 2.0;
+        if (err <= 1.0) {
+          std::copy(y, y + N, y0_.data());
+          f0_.swap(f1_);
+          t += h;
+          ++accepted_;
+          stage_sum_ += s;
+          s_max_ = std::max(s_max_, s);
+          dt_min_ = std::min(dt_min_, h);
+          dt_max_ = std::max(dt_max_, h);
+          h_next_ = h * std::min(2.0, std::max(0.2, fac));
+          break;
+        }
+        ++rejected_;
+        h *= std::min(0.9, std::max(0.1, fac));
+        if (h < 1e-12 * dt)
+          throw RuntimeError(fmt::format("adaptive RKL2: step size underflow at t = {} (h = {:.3e}, error ratio {:.3e}); "
+                                         "loosen time.rtol/atol (atol = 0 fails where u crosses 0)", t, h, err));
       }
     }
-    for (int j = 2; j <= s_; ++j) {
-      sys_.rhs(ym1, t + ct_[std::size_t(j - 1)] * dt, f);  // constraints on Y_{j-1} at its stage time
-      const double mu = mu_[std::size_t(j)], nv = nu_[std::size_t(j)], r = 1.0 - mu - nv;
-      const double mtd = mt_[std::size_t(j)] * dt, gtd = gt_[std::size_t(j)] * dt;
-#pragma omp parallel for num_threads(th) schedule(static)
-      for (std::int64_t i = 0; i < std::int64_t(N); ++i)
-        yj[i] = mu * ym1[i] + nv * ym2[i] + r * y0[i] + mtd * f[i] + gtd * f0[i];
-      double* tmp = ym2;
-      ym2 = ym1;
-      ym1 = yj;
-      yj = tmp;
-    }
-    sys_.expand(ym1, t + dt, u);  // c_s = 1
-    steps_ += 1;
+    sys_.expand(y0_.data(), T1, u);
+    ++steps_;
   }
 
   nlohmann::json report() const override {
-    return {{"rkl2_stages", s_}, {"operator_applies", sys_.applies()},
-            {"operator_applies_per_step", steps_ > 0 ? double(sys_.applies()) / double(steps_) : 0.0}};
+    nlohmann::json j{{"rkl2_stages", cfg_.adaptive ? s_max_ : s_}, {"operator_applies", sys_.applies()},
+                     {"operator_applies_per_step", steps_ > 0 ? double(sys_.applies()) / double(steps_) : 0.0}};
+    if (cfg_.adaptive) {
+      j["accepted_steps"] = accepted_;
+      j["rejected_steps"] = rejected_;
+      j["rkl2_stages_mean"] = accepted_ > 0 ? double(stage_sum_) / double(accepted_) : 0.0;
+      j["dt_min"] = dt_min_;
+      j["dt_max"] = dt_max_;
+    }
+    return j;
   }
 
  private:
-  void coefficients() {
-    const int s = s_;
-    std::vector<double> b(std::size_t(s + 1));
-    for (int j = 0; j <= s; ++j) b[std::size_t(j)] = j <= 2 ? 1.0 / 3.0 : (double(j) * j + j - 2.0) / (2.0 * j * (j + 1.0));
-    const double w1 = 4.0 / (double(s) * s + s - 2.0);
-    mu_.assign(std::size_t(s + 1), 0.0);
-    nu_ = mu_;
-    mt_ = mu_;
-    gt_ = mu_;
-    ct_ = mu_;
-    mt_[1] = b[1] * w1;
-    ct_[0] = 0.0;
-    ct_[1] = mt_[1];
-    for (int j = 2; j <= s; ++j) {
-      const std::size_t J = std::size_t(j);
-      mu_[J] = (2.0 * j - 1.0) / j * b[J] / b[J - 1];
-      nu_[J] = -(j - 1.0) / j * b[J] / b[J - 2];
-      mt_[J] = mu_[J] * w1;
-      gt_[J] = -(1.0 - b[J - 1]) * mt_[J];
-      // Stage times from the same recurrence applied to u' = 1 (exact for the time variable).
-      ct_[J] = mu_[J] * ct_[J - 1] + nu_[J] * ct_[J - 2] + mt_[J] + gt_[J];
-    }
-  }
-
   EcSystem& sys_;
   AdvancedConfig cfg_;
+  Rkl2Step rk_;
   int s_ = 2;
-  std::vector<double> mu_, nu_, mt_, gt_, ct_;
-  std::vector<double> y0_, f0_, a_, b_, c_, f_;
+  std::vector<double> y0_, f0_, f1_;
   std::int64_t steps_ = 0;
+  bool f0_valid_ = false;  // adaptive: f0_ = F(y0_) at the start of the next step
+  double h_next_ = 0;
+  double dt_min_ = std::numeric_limits<double>::infinity(), dt_max_ = 0;
+  long long accepted_ = 0, rejected_ = 0, stage_sum_ = 0;
+  int s_max_ = 0;
 };
 
 }  // namespace

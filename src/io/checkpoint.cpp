@@ -224,6 +224,10 @@ class Reader {
     std::string value(H5Tget_size(type.get()), '\0');
     if (H5Aread(attr.get(), type.get(), value.data()) < 0) fail("cannot read the 'format' attribute (damaged file?)");
     value.resize(std::char_traits<char>::length(value.c_str()));  // drop padding
+    const std::string family = "horizon-checkpoint-";
+    if (value != kFormat && value.rfind(family, 0) == 0)
+      fail(fmt::format("checkpoint format version {}, this Horizon reads version {} ('{}'): written by another "
+                       "Horizon version", value.substr(family.size()), std::string(kFormat).substr(family.size()), value));
     if (value != kFormat) fail(fmt::format("not a Horizon checkpoint: format is '{}', expected '{}'", value, kFormat));
   }
 

@@ -247,7 +247,7 @@ void FieldSeriesWriter::write(double time, const std::vector<FieldView>& fields)
     if (v.name.empty() || v.name.find('/') != std::string::npos || v.name == ".")
       fail(f, fmt::format("invalid field name '{}'", v.name));
     if (!seen.insert(v.name).second) fail(f, fmt::format("field '{}' given twice in one output", v.name));
-    if (!v.data) fail(f, fmt::format("field '{}' has no data", v.name));
+    if (!v.data && !v.value) fail(f, fmt::format("field '{}' has no data", v.name));
     if (v.row < c[0]) fail(f, fmt::format("field '{}': row length {} is shorter than N_x = {}", v.name, v.row, c[0]));
   }
 
@@ -264,7 +264,6 @@ void FieldSeriesWriter::write(double time, const std::vector<FieldView>& fields)
     }
     const std::vector<hsize_t> dims = m.dims();
     H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-    std::vector<double> packed;
     // Rows held here: all of them, or (MPI) the slab's planes of the slowest axis.
     const std::int64_t planes = m.slab_count < 0 ? c[m.grid.dim - 1] : m.slab_count;
     const std::int64_t rows = m.grid.dim == 3 ? c[1] * planes : m.grid.dim == 2 ? planes : 1;
@@ -272,14 +271,11 @@ void FieldSeriesWriter::write(double time, const std::vector<FieldView>& fields)
     H5Id fsel(H5I_INVALID_HID, H5Sclose), msel(H5I_INVALID_HID, H5Sclose), dxpl(H5I_INVALID_HID, H5Pclose);
     if (m.parallel) {
       fsel = H5Id(H5Scopy(space.get()), H5Sclose);
-      const hsize_t n_here = static_cast<hsize_t>(rows * c[0]);
-      msel = H5Id(H5Screate_simple(1, &n_here, nullptr), H5Sclose);
       std::vector<hsize_t> start(dims.size(), 0), count = dims;
       start[0] = static_cast<hsize_t>(m.slab_start);
       count[0] = static_cast<hsize_t>(planes);
       if (rows == 0) {
         H5Sselect_none(fsel.get());
-        H5Sselect_none(msel.get());
       } else if (H5Sselect_hyperslab(fsel.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) < 0) {
         fail(f, "cannot select the slab's hyperslab");
       }
@@ -288,20 +284,50 @@ void FieldSeriesWriter::write(double time, const std::vector<FieldView>& fields)
       H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE);
 #endif
     }
-    for (const FieldView& v : fields) {
-      const double* src = v.data;
-      if (v.row != c[0]) {  // pack padded rows
-        packed.resize(static_cast<std::size_t>(std::max<std::int64_t>(rows * c[0], 1)));
-        for (std::int64_t r = 0; r < rows; ++r)
-          std::copy_n(v.data + r * v.row, c[0], packed.data() + r * c[0]);
-        src = packed.data();
+    // A generated field (FieldView::value): filled and written in blocks of whole planes of the slowest axis
+    // (<= 1 MiB each), so it never needs a full-size array. Independent transfers: the block count is per rank.
+    auto write_generated = [&](const FieldView& v, hid_t ds) {
+      const int dim = m.grid.dim;
+      const std::int64_t lines = dim == 3 ? c[1] : 1, line = dim == 1 ? 1 : c[0], plane = lines * line;
+      const std::int64_t per_block = std::max<std::int64_t>(1, (std::int64_t(1) << 17) / plane);
+      std::vector<double> buf;
+      H5Id fs(H5Scopy(space.get()), H5Sclose);
+      for (std::int64_t p0 = 0; p0 < planes; p0 += per_block) {
+        const std::int64_t np = std::min(per_block, planes - p0);
+        buf.resize(static_cast<std::size_t>(np * plane));
+        std::size_t q = 0;
+        for (std::int64_t p = p0; p < p0 + np; ++p)
+          for (std::int64_t j = 0; j < lines; ++j)
+            for (std::int64_t i = 0; i < line; ++i) buf[q++] = v.value(dim == 1 ? p : (p * lines + j) * v.row + i);
+        std::vector<hsize_t> start(dims.size(), 0), count = dims;
+        start[0] = static_cast<hsize_t>((m.slab_count < 0 ? 0 : m.slab_start) + p0);
+        count[0] = static_cast<hsize_t>(np);
+        const hsize_t n = static_cast<hsize_t>(np * plane);
+        H5Id ms(H5Screate_simple(1, &n, nullptr), H5Sclose);
+        if (!fs.valid() || !ms.valid() ||
+            H5Sselect_hyperslab(fs.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) < 0 ||
+            H5Dwrite(ds, H5T_NATIVE_DOUBLE, ms.get(), fs.get(), H5P_DEFAULT, buf.data()) < 0)
+          return herr_t(-1);
       }
+      return herr_t(0);
+    };
+    for (const FieldView& v : fields) {
+      // The memory side: `rows` rows of v.row values of which the first N_x are written, so padded FFT buffers
+      // go to the file without a packed copy (HDF5 gathers the hyperslab through its small conversion buffer).
+      const hsize_t mdims[2] = {static_cast<hsize_t>(std::max<std::int64_t>(rows, 1)), static_cast<hsize_t>(v.row)};
+      msel = H5Id(H5Screate_simple(2, mdims, nullptr), H5Sclose);
+      const hsize_t mstart[2] = {0, 0}, mcount[2] = {static_cast<hsize_t>(rows), static_cast<hsize_t>(c[0])};
+      if (!msel.valid() || (rows == 0 ? H5Sselect_none(msel.get())
+                                      : H5Sselect_hyperslab(msel.get(), H5S_SELECT_SET, mstart, nullptr, mcount, nullptr)) < 0)
+        fail(f, fmt::format("cannot select the memory rows of field '{}'", v.name));
+      const double* src = v.data;
       H5Id ds(H5Dcreate2(group.get(), v.name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
                          H5P_DEFAULT),
               H5Dclose);
       const herr_t wr = !ds.valid() ? -1
+                        : !v.data    ? write_generated(v, ds.get())
                         : m.parallel ? H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, msel.get(), fsel.get(), dxpl.get(), src)
-                                     : H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, src);
+                                     : H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, msel.get(), H5S_ALL, H5P_DEFAULT, src);
       if (wr < 0) fail(f, fmt::format("cannot write dataset /{}/{}", step.group, v.name));
       step.fields.push_back(v.name);
     }

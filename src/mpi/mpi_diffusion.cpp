@@ -419,7 +419,8 @@ nlohmann::json run_mpi(const DiffusionRun& r, const OutputDir& out, const RunOpt
   std::vector<double> err;
   auto write_output = [&](std::int64_t step, double t) {
     if (!r.fields) return;
-    std::vector<io::FieldView> views{{"u", u.data() + off, px}, {"omega", dom.chi.data() + off, px}};
+    auto in_omega_at = [&](std::int64_t n) { return dom.kind[std::size_t(off + n)] == NodeKind::omega ? 1.0 : 0.0; };
+    std::vector<io::FieldView> views{{"u", u.data() + off, px}, {"omega", nullptr, px, in_omega_at}};
     if (exact) {
       exact->evaluate_at(dom.omega, nullptr, t, scratch.data());
       err.assign(std::size_t(next), 0.0);

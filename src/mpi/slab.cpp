@@ -157,7 +157,6 @@ diffusion::Domain build_slab_domain(const SlabLayout& s, const diffusion::Domain
   const Grid& e = s.ext;
   diffusion::Domain d;
   d.kind.assign(std::size_t(e.padded_size()), NodeKind::gap);
-  d.chi.assign(std::size_t(e.padded_size()), 0.0);
   for (std::int64_t l = 0; l < e.cells[2]; ++l)
     for (std::int64_t j = 0; j < e.cells[1]; ++j) {
       std::int64_t gj = j, gl = l;  // global indices (the slab axis shifted)
@@ -168,7 +167,6 @@ diffusion::Domain build_slab_domain(const SlabLayout& s, const diffusion::Domain
         if (diffusion::in_omega(g, ds, diffusion::node_point(g, i, gj, gl))) {
           auto n = std::size_t(e.padded_index(i, j, l));
           d.kind[n] = NodeKind::omega;
-          d.chi[n] = 1.0;
         }
     }
   const std::int64_t off = s.interior(), nloc = s.local.padded_size();
@@ -179,7 +177,8 @@ diffusion::Domain build_slab_domain(const SlabLayout& s, const diffusion::Domain
     // Dilation: number of Omega nodes within delta = (ball * chi), by the distributed FFT; Gamma where >= 1.
     SlabConvolution conv(s, sample_kernel_slab(s, diffusion::Kernel(diffusion::KernelType::constant, delta, 1.0)),
                          threads, diffusion::Planner::estimate);
-    std::vector<double> mask(d.chi.begin() + off, d.chi.begin() + off + nloc);
+    std::vector<double> mask(std::size_t(nloc), 0.0);
+    for (std::int64_t n = 0; n < nloc; ++n) mask[std::size_t(n)] = d.kind[std::size_t(off + n)] == NodeKind::omega ? 1.0 : 0.0;
     conv.convolve(mask.data(), mask.data(), 1.0 / g.cell_volume());
     const std::int64_t nx = g.cells[0], px = g.padded_x(), rows = s.local.cells[1] * s.local.cells[2];
     for (std::int64_t r = 0; r < rows; ++r)

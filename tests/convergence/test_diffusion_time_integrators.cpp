@@ -1,4 +1,5 @@
-// Temporal orders of RKL2, CN, BDF2, backward Euler (1D, 2D linear, 2D nonlinear), agreement with Euler, steady vs transient, adaptive BDF2.
+// Temporal orders of RKL2, CN, BDF2, backward Euler (1D, 2D linear, 2D nonlinear), agreement with Euler, steady vs
+// transient, adaptive BDF2 and RKL2, the persistent GMRES workspace.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +15,10 @@
 #include "horizon/core/errors.hpp"
 #include "horizon/core/output.hpp"
 #include "horizon/core/problem.hpp"
+#include "horizon/diffusion/integrators.hpp"
+#include "horizon/diffusion/krylov.hpp"
+#include "horizon/diffusion/rkl2.hpp"
+#include "support/device_cases.hpp"
 
 namespace {
 
@@ -237,11 +242,199 @@ TEST(DiffusionTimeIntegrators, DeckErrors) {
   };
   std::string nl = deck2dnl("cn", 0.1, 1.0);
   EXPECT_NE(err(nl).find("linear operator"), std::string::npos) << err(nl);
-  std::string r = deck1d("rkl2", 0.1, 1.0);
+  std::string r = deck1d("cn", 0.1, 1.0);  // cn has no adaptive mode
   r.replace(r.find("force_dt: true"), 14, "rtol: 1e-4");
   EXPECT_NE(err(r).find("bdf2"), std::string::npos) << err(r);
   std::string a = deck1d("cn", 0.1, 1.0);
   a.replace(a.find("dt: 0.100000"), 12, "dt: auto");
   EXPECT_NE(err(a).find("needs a step time.dt"), std::string::npos) << err(a);
   EXPECT_NE(err(deck1d("cn", 0.1, 1.0, "constraint: {method: vp, penalty: 0.01}\n")).find("ec only"), std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Library-level tests of the solvers (no deck): GMRES workspace, adaptive RKL2.
+
+namespace {
+
+using namespace horizon::diffusion;
+namespace ht = horizon::testing;
+
+// Omega values of u, in Domain::omega order.
+std::vector<double> omega_values(const Domain& d, const double* u) {
+  std::vector<double> x;
+  x.reserve(d.omega.size());
+  for (std::int64_t n : d.omega) x.push_back(u[n]);
+  return x;
+}
+
+struct ApiRun {
+  std::vector<std::vector<double>> omega;  // after each macro step
+  nlohmann::json report;                   // advanced steppers only
+};
+
+// Runs case c for `steps` macro steps of `dt`: the advanced stepper of cfg (cfg.integrator set), or the classical
+// stepper c.cfg (cfg.integrator empty; c.cfg.dt is then overridden by dt).
+ApiRun run_api(ht::DeviceCase c, AdvancedConfig cfg, double dt, int steps) {
+  const Grid& g = c.g;
+  Kernel k = c.kernel();
+  Domain d = build_domain(g, c.ds, c.delta, 1);
+  Constraints cons(g, c.ds, d, c.bs, c.delta, c.nu, 1);
+  std::optional<NodeFunction> src;
+  if (c.source) src.emplace(ht::node_expr(*c.source), g, c.delta, c.nu, 1);
+  auto op = make_fft_operator(g, k, c.nu, c.nl, 1, Planner::estimate);
+  std::unique_ptr<Stepper> st;
+  ReportingStepper* rep = nullptr;
+  if (!cfg.integrator.empty()) {
+    cfg.dt = dt;
+    cfg.rate = stiffness_rate(g, k, c.nu, 1.0, ConstraintMethod::ec, 0);
+    cfg.threads = 1;
+    cfg.planner = Planner::estimate;
+    auto a = make_advanced_stepper(g, *op, k, c.nu, d, cons, src ? &*src : nullptr, cfg);
+    rep = a.get();
+    st = std::move(a);
+  } else {
+    c.cfg.dt = dt;
+    c.cfg.threads = 1;
+    st = make_stepper(g, *op, d, cons, src ? &*src : nullptr, c.cfg);
+  }
+  AlignedBuffer u(g.padded_size());
+  std::vector<double> tmp(std::size_t(g.padded_size()), 0.0);
+  NodeFunction(ht::node_expr(c.initial), g, c.delta, c.nu, 1).evaluate(nullptr, 0.0, tmp.data());
+  for (std::int64_t n : d.omega) u[n] = tmp[std::size_t(n)];
+  st->initialize(u.data(), 0.0);
+  ApiRun r;
+  for (int n = 0; n < steps; ++n) {
+    st->step(u.data(), n);
+    r.omega.push_back(omega_values(d, u.data()));
+  }
+  if (rep) r.report = rep->report();
+  return r;
+}
+
+double max_diff(const std::vector<double>& a, const std::vector<double>& b) {
+  double m = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]));
+  return a.size() == b.size() ? m : INFINITY;
+}
+
+// Nonsymmetric tridiagonal test matrix (convection-diffusion like), diagonally dominant.
+void tridiag(const double* x, double* y, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i)
+    y[i] = 2.3 * x[i] - (i > 0 ? 1.4 * x[i - 1] : 0.0) - (i + 1 < n ? 0.6 * x[i + 1] : 0.0);
+}
+
+}  // namespace
+
+// GMRES keeps its Krylov basis between solves (no per-solve allocation of restart + 1 vectors), the returned
+// residual is the true one, and initial_factor stops at a relative reduction of the initial residual.
+TEST(DiffusionTimeIntegrators, GmresPersistentWorkspace) {
+  const std::size_t n = 400;
+  LinearMap A = [&](const double* x, double* y) { tridiag(x, y, n); };
+  LinearMap M = [&](const double* v, double* z) {
+    for (std::size_t i = 0; i < n; ++i) z[i] = v[i] / 2.3;
+  };
+  KrylovSettings s;
+  s.tol = 1e-10;
+  s.restart = 8;  // forces restarts
+  Gmres solver(n, s, 1);
+  EXPECT_EQ(solver.workspace_size(), 0u);  // allocated on first use
+  std::vector<double> b(n), x(n, 0.0), r(n);
+  for (std::size_t i = 0; i < n; ++i) b[i] = std::sin(0.1 * double(i)) + 0.5;
+  KrylovResult k1 = solver.solve(A, M, b.data(), x.data());
+  ASSERT_TRUE(k1.converged);
+  EXPECT_GT(k1.iterations, s.restart);
+  const std::size_t w1 = solver.workspace_size();
+  EXPECT_LE(w1, (std::size_t(s.restart) + 2) * n);
+  tridiag(x.data(), r.data(), n);
+  double rn = 0, bn = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    rn += (b[i] - r[i]) * (b[i] - r[i]);
+    bn += b[i] * b[i];
+  }
+  EXPECT_LE(std::sqrt(rn / bn), 1.5e-10);
+  EXPECT_NEAR(std::sqrt(rn / bn), k1.relative_residual, 1e-12);
+  // A second solve (new right-hand side, previous solution as guess) reuses the same workspace.
+  for (std::size_t i = 0; i < n; ++i) b[i] = std::cos(0.05 * double(i));
+  KrylovResult k2 = solver.solve(A, M, b.data(), x.data());
+  ASSERT_TRUE(k2.converged);
+  EXPECT_EQ(solver.workspace_size(), w1);
+  // initial_factor: from x = 0 (r0 = b) stop once ||r|| <= 1e-3 ||b||, in fewer iterations than to 1e-10.
+  std::fill(x.begin(), x.end(), 0.0);
+  KrylovResult k3 = solver.solve(A, M, b.data(), x.data(), 1e-14, 1e-3);
+  EXPECT_TRUE(k3.converged);
+  EXPECT_LE(k3.relative_residual, 1e-3);
+  EXPECT_LT(k3.iterations, k2.iterations + k1.iterations);
+  // The one-shot wrapper gives the same answer.
+  std::vector<double> x2(n, 0.0), x3(n, 0.0);
+  (void)solver.solve(A, M, b.data(), x2.data());
+  (void)gmres(n, A, M, b.data(), x3.data(), s, 1);
+  EXPECT_LT(max_diff(x2, x3), 1e-14);
+}
+
+// Adaptive RKL2 (1D, time-dependent Dirichlet data, Neumann face, time-dependent source): tighter tolerances give
+// smaller errors against RK4 at a small step, with more and smaller steps; each step uses the stages its h needs.
+TEST(DiffusionTimeIntegrators, AdaptiveRkl2ToleranceControlsError) {
+  ht::DeviceCase c = ht::case_1d(horizon::diffusion::Integrator::rk4, ConstraintMethod::ec);
+  const double T = 1.0;
+  const int rk4_steps = int(std::ceil(T / (0.5 * 2.785 / stiffness_rate(c.g, c.kernel(), c.nu, 1, ConstraintMethod::ec, 0))));
+  const auto ref = run_api(c, AdvancedConfig{}, T / rk4_steps, rk4_steps).omega.back();
+  auto adaptive = [&](double rtol) {
+    AdvancedConfig cfg;
+    cfg.integrator = "rkl2";
+    cfg.adaptive = true;
+    cfg.rtol = rtol;
+    cfg.atol = rtol * 1e-2;
+    return run_api(c, cfg, 0.25, 4);
+  };
+  auto a = adaptive(1e-4), b = adaptive(1e-7);
+  const double ea = max_diff(a.omega.back(), ref), eb = max_diff(b.omega.back(), ref);
+  std::printf("adaptive rkl2: rtol 1e-4: err %.3e, %lld steps (%lld rejected), mean stages %.2f; rtol 1e-7: err %.3e, "
+              "%lld steps, dt %.2e..%.2e\n", ea, a.report["accepted_steps"].get<long long>(),
+              a.report["rejected_steps"].get<long long>(), a.report["rkl2_stages_mean"].get<double>(), eb,
+              b.report["accepted_steps"].get<long long>(), b.report["dt_min"].get<double>(), b.report["dt_max"].get<double>());
+  EXPECT_LT(ea, 2e-3);
+  EXPECT_LT(eb, ea / 20);
+  EXPECT_GT(b.report["accepted_steps"].get<long long>(), 2 * a.report["accepted_steps"].get<long long>());
+  EXPECT_LT(b.report["dt_min"].get<double>(), b.report["dt_max"].get<double>());
+  EXPECT_LE(b.report["rkl2_stages"].get<int>(), horizon::diffusion::rkl2_stages(stiffness_rate(c.g, c.kernel(), c.nu, 1, ConstraintMethod::ec, 0), 0.25, 0.9));
+  // operator applies = stages of accepted and rejected steps + one F(y0) at the start (FSAL)
+  EXPECT_GE(a.report["operator_applies"].get<long long>(),
+            (long long)std::llround(a.report["rkl2_stages_mean"].get<double>() * a.report["accepted_steps"].get<double>()));
+}
+
+// The cube's discontinuous start (u = 0 inside, u = 1 on the top face; 24^3 with a cutout, nearest mirror): adaptive
+// RKL2 and adaptive BDF2 at t = 0.05, 0.1 are at least as accurate as forward Euler at 0.4 of its limit (the
+// paper's dt ratio) against the Richardson-extrapolated Euler reference (max over Omega), with at least 3x fewer
+// operator applies.
+TEST(DiffusionTimeIntegrators, AdaptiveBeatsEulerOnDiscontinuousStart) {
+  ht::DeviceCase c = ht::case_3d(horizon::diffusion::Integrator::euler, 24);
+  c.initial = "0";
+  const double rate = stiffness_rate(c.g, c.kernel(), c.nu, 1, ConstraintMethod::ec, 0);
+  const double T = 0.05;
+  const int ne = int(std::ceil(T / (0.4 * 2.0 / rate)));
+  auto e1 = run_api(c, AdvancedConfig{}, T / ne, 2 * ne), e4 = run_api(c, AdvancedConfig{}, T / (4 * ne), 8 * ne);
+  std::vector<std::vector<double>> ref(2);
+  for (int m = 0; m < 2; ++m) {
+    const auto& a = e4.omega[std::size_t(4 * ne * (m + 1) - 1)];
+    const auto& b = e1.omega[std::size_t(ne * (m + 1) - 1)];
+    for (std::size_t i = 0; i < a.size(); ++i) ref[std::size_t(m)].push_back((4 * a[i] - b[i]) / 3);
+  }
+  auto err_at = [&](const std::vector<std::vector<double>>& om, int per) {
+    return std::max(max_diff(om[std::size_t(per - 1)], ref[0]), max_diff(om[std::size_t(2 * per - 1)], ref[1]));
+  };
+  const double ee = err_at(e1.omega, ne);
+  for (const char* integ : {"rkl2", "bdf2"}) {
+    AdvancedConfig cfg;
+    cfg.integrator = integ;
+    cfg.adaptive = true;
+    cfg.rtol = std::string(integ) == "rkl2" ? 5e-4 : 5e-5;
+    cfg.atol = cfg.rtol * 1e-2;
+    auto a = run_api(c, cfg, T, 2);
+    const double ea = err_at(a.omega, 1);
+    const long long applies = a.report["operator_applies"].get<long long>();
+    std::printf("24^3 cube start: euler %d steps err %.3e; %s adaptive: err %.3e, %lld applies, %lld steps\n", 2 * ne, ee,
+                integ, ea, applies, a.report["accepted_steps"].get<long long>());
+    EXPECT_LE(ea, ee) << integ;
+    EXPECT_LT(applies, 2 * ne / 3) << integ;
+  }
 }

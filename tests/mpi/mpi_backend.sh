@@ -77,8 +77,8 @@ else
   expect 0 "" -- "${MPIRUN[@]}" -np 3 "$H" run "$DECK" "${ARGS[@]}" "${C[@]}" --out r3s -q --backend mpi \
     --restart ref/checkpoint_000008.h5
   out=$("$CMP" r3s/$last ref/$last $TOL arrays/ 2>&1) && ok || bad "restart serial -> 3 ranks: final state differs: $out"
-  # A wrong deck is refused on every rank (exit 1, no hang).
-  expect 1 "different deck" -- "${MPIRUN[@]}" -np 2 "$H" run "$DECK" "${ARGS[@]}" "${C[@]}" diffusivity=11 --out bad -q \
+  # A changed deck is refused on every rank (an input error, exit 2, no hang).
+  expect 2 "different deck" -- "${MPIRUN[@]}" -np 2 "$H" run "$DECK" "${ARGS[@]}" "${C[@]}" diffusivity=11 --out bad -q \
     --backend mpi --restart w2/checkpoint_000008.h5
   # Several ranks with backend cpu: an input error, never every rank running the whole problem.
   expect 2 "runs on one process" -- "${MPIRUN[@]}" -np 2 "$H" run "$DECK" "${ARGS[@]}" --out cpu2 -q --backend cpu

@@ -75,6 +75,12 @@ double fused_vs_generic(Integrator integ, ConstraintMethod m, Precision p, int s
     gen->step(a.data(), n);
     fus->step(b.data(), n);
   }
+  // Float EC keeps its state in float between steps: u is current only after sync(); gather reads the state.
+  EXPECT_EQ(fus->owns_state(), p == Precision::f32 && m == ConstraintMethod::ec);
+  const std::vector<std::int64_t> probe{c.d.omega.front(), c.d.omega[c.d.omega.size() / 2], c.d.gamma.front()};
+  const std::vector<double> before = fus->gather(b.data(), probe);
+  fus->sync(b.data());
+  for (std::size_t q = 0; q < probe.size(); ++q) EXPECT_EQ(before[q], b[probe[q]]);
   return rel_diff(c, b, a);
 }
 

@@ -11,10 +11,11 @@ namespace horizon {
 /// so a reader (or a crash) never sees a half-written file. Throws RuntimeError on failure.
 void write_file_atomic(const std::filesystem::path& path, const std::string& content);
 
-/// An output directory held for the lifetime of the object: creates it, takes `.horizon.lock`
-/// (holding this process's PID) and refuses a directory that another live Horizon process holds,
-/// or one that holds a finished run's summary.json unless `force`. In an MPI job only rank 0 locks the
-/// directory and writes through write()/write_json(); on the other ranks they do nothing.
+/// An output directory held for the lifetime of the object: creates it, takes `.horizon.lock` (an flock() on
+/// the file, which holds this process's PID) and refuses a directory that another live process holds
+/// (InputError naming its PID: exit 2), or one that holds a finished run's summary.json unless `force`
+/// (RuntimeError). A lock file left by a dead process is taken over (the kernel released its flock). In an MPI
+/// job only rank 0 locks the directory and writes through write()/write_json(); on the other ranks they do nothing.
 class OutputDir {
  public:
   OutputDir(std::filesystem::path dir, bool force);
@@ -29,8 +30,10 @@ class OutputDir {
 
  private:
   void acquire(bool force);
+  void release();
   std::filesystem::path dir_;
   std::filesystem::path lock_;
+  int lock_fd_ = -1;  ///< the flock()ed .horizon.lock, -1 when not held
 };
 
 }  // namespace horizon

@@ -55,6 +55,8 @@ class Constraints {
   /// Writes the Gamma values implied by u's Omega values and the data of the last set_time into u (and into
   /// `also` when not null); Lambda nodes get the gap value z = 0.
   void apply(double* u, double* also = nullptr) const;
+  /// The same on a single-precision state (the float FFT steppers): values computed in double, stored rounded.
+  void apply(float* u) const;
   std::size_t gamma_size() const { return gamma_.size(); }
   /// Largest number of Omega nodes one Gamma value depends on.
   std::size_t max_terms() const;

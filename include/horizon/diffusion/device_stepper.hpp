@@ -39,6 +39,12 @@ class DeviceStepper final : public Stepper {
   void step(double* u, std::int64_t n) override;   ///< device state only; u untouched
   void resume(double* u) override;                 ///< uploads u
   void download(double* u);
+  bool owns_state() const override { return true; }
+  void sync(double* u) override { download(u); }
+  std::vector<double> gather(const double* u, const std::vector<std::int64_t>& nodes) override {
+    (void)u;
+    return gather(nodes);
+  }
   /// max over Omega of |u - exact| (exact: padded host array, read at the Omega nodes).
   double max_abs_error(const double* exact);
   double omega_mean();

@@ -34,12 +34,14 @@ struct DomainSpec {
 
 struct Domain {
   std::vector<NodeKind> kind;          ///< per padded index (padding: gap)
-  std::vector<double> chi;             ///< mask chi (eq. 41), per padded index: 1 on Omega else 0
   std::vector<std::int64_t> omega;     ///< padded indices of Omega nodes, in storage order
   std::vector<std::int64_t> gamma;     ///< padded indices of Gamma nodes
   std::vector<std::int64_t> gap;       ///< padded indices of Lambda nodes
 };
 
+/// The mask chi of eq. 41 as a padded array (1 on Omega, else 0), for the engines that need it as numbers;
+/// the domain itself keeps only the 1-byte kinds.
+std::vector<double> omega_mask(const Domain& d);
 /// Node coordinates (unused axes 0).
 std::array<double, 3> node_point(const Grid& g, std::int64_t i, std::int64_t j, std::int64_t l);
 /// Is point p in Omega (closed box, open cutouts)? Tolerance 1e-9 of the spacing on the box faces.

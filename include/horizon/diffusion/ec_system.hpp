@@ -38,7 +38,16 @@ class EcSystem {
   void rhs_field(const double* U, double t, double* f);
   /// y <- J x (linear operator only): one operator apply on the homogeneous extension.
   void jacobian(const double* x, double* y);
-  /// f <- F(0, t) (boundary data and source only).
+  /// Fused access for steppers that combine stages over Omega in one pass: write the Omega values of the next
+  /// evaluation point into field()[omega[q]] (Gamma and Lambda are owned by the system), then apply_field(t)
+  /// applies the constraints at t and the operator; F on Omega is then applied()[omega[q]] + source()[omega[q]]
+  /// (source() is null without a source). Same result and cost as rhs() without its gather/scatter passes.
+  double* field() { return U_.data(); }
+  void apply_field(double t);
+  const double* applied() const { return LU_.data(); }
+  const double* source() const { return src_ ? r_.data() : nullptr; }
+  /// f <- F(0, t) (boundary data and source only). When neither the boundary data nor the source depend on t
+  /// the first result is cached and later calls copy it (no operator apply).
   void forcing(double t, double* f);
   /// Number of operator applies so far.
   std::int64_t applies() const { return applies_; }
@@ -52,6 +61,8 @@ class EcSystem {
   const NodeFunction* src_;
   int threads_;
   AlignedBuffer U_, LU_, r_, g0_;
+  std::vector<double> f0_;  // cached F(0) for time-independent data
+  bool f0_ready_ = false;
   double t_set_ = -1e300, t_r_ = -1e300, t_g0_ = -1e300;
   bool g0_ready_ = false;
   std::int64_t applies_ = 0;
@@ -73,7 +84,8 @@ class PeriodicPreconditioner {
   const Domain& d_;
   int threads_;
   double nu_, beta_;
-  std::vector<double> sym_, mult_;
+  std::vector<double> sym_, mult_, dk_;
+  double dmin_ = 0;
   AlignedBuffer buf_;
   FftPair fft_;
 };

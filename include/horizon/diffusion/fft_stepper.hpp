@@ -31,8 +31,9 @@ bool has_fused_fft_stepper(const FftStepperConfig& cfg);
 ///   RK4:   m_k = nu (dV mu_hat_k - beta^N) / N, so c2r(m r2c(U)) is L U.
 /// Per Euler step (double): r2c in place on the state u itself (the caller's fftw_malloc'd padded array,
 /// grid.padded_size() doubles), one pass over the half spectrum, c2r in place, then only O(|Gamma| + |Lambda|)
-/// work (constraints, gap zeros) — plus one pass over Omega when there is a source. Float keeps a float copy of
-/// the state for the FFTs and writes the double state in one extra pass. Returns nullptr when
+/// work (constraints, gap zeros) — plus one pass over Omega when there is a source. Float with EC keeps the state
+/// in float (owns_state(): the caller's double u is written only by sync(), e.g. at output times), so a float
+/// Euler step is the same passes at half the bytes; float VP writes the double state every step. Returns nullptr when
 /// !has_fused_fft_stepper(cfg).
 std::unique_ptr<Stepper> make_fft_linear_stepper(const Grid& g, const Kernel& k, double nu, const Domain& d,
                                                  Constraints& c, const NodeFunction* source,

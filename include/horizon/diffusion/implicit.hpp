@@ -15,8 +15,9 @@ class ShiftedSolver {
  public:
   ShiftedSolver(EcSystem& sys, PeriodicPreconditioner& pc, const KrylovSettings& s);
   /// x: initial guess in, solution out. Returns the GMRES result; throws RuntimeError when it does not converge
-  /// and `throw_on_failure`.
-  KrylovResult solve(double a, double b, const double* rhs, double* x, bool throw_on_failure = true);
+  /// and `throw_on_failure`. tol > 0 overrides solver.tol for this solve; initial_factor > 0: see Gmres::solve.
+  KrylovResult solve(double a, double b, const double* rhs, double* x, bool throw_on_failure = true, double tol = -1,
+                     double initial_factor = 0);
   /// krylov_iterations_mean/max/total, linear_solves, krylov_max_relative_residual.
   nlohmann::json report() const;
 
@@ -24,8 +25,8 @@ class ShiftedSolver {
   EcSystem& sys_;
   PeriodicPreconditioner& pc_;
   KrylovSettings s_;
+  Gmres gmres_;  // persistent Krylov workspace
   double a_ = -1, b_ = -1;
-  std::vector<double> tmp_;
   long long solves_ = 0, total_ = 0;
   int max_ = 0;
   double max_res_ = 0;

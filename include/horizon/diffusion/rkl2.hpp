@@ -1,6 +1,8 @@
 // Second-order Runge-Kutta-Legendre super-time-stepping (Meyer, Balsara & Aslam 2014) for the EC system.
 #pragma once
+#include <map>
 #include <memory>
+#include <vector>
 
 #include "horizon/diffusion/ec_system.hpp"
 #include "horizon/diffusion/integrators.hpp"
@@ -11,9 +13,45 @@ namespace horizon::diffusion {
 /// the smallest s with rate dt / safety <= (s^2 + s - 2)/2 (RKL2's real stability interval).
 int rkl2_stages(double rate, double dt, double safety);
 
+/// One RKL2 step on the EC system, shared by the rkl2 stepper and the explicit start of adaptive BDF2.
+/// Each stage is one pass over Omega that reads F(Y_{j-1}) from the operator output and writes Y_j both to its
+/// vector and into EcSystem::field(), so a stage costs one operator apply and one constraint pass, no gathers.
+class Rkl2Step {
+ public:
+  Rkl2Step(EcSystem& sys, double rate, double safety);
+  /// Smallest stable stage count for a step h.
+  int stages(double h) const { return rkl2_stages(rate_, h, safety_); }
+  /// Y_s of one step of size h with s stages from y0 at time t, f0 = F(y0, t); the pointer (an internal buffer)
+  /// stays valid until the next call. Y_s is also left in the system's field.
+  const double* take(const double* y0, const double* f0, double t, double h, int s);
+  /// f <- F(Y_s, t) for the Y_s of the last take (one apply, no scatter).
+  void rhs_of_last(double t, double* f);
+  /// Local error estimate of the second-order step y0 -> y (f0 = F(y0), f1 = F(y)) of Sommeijer, Shampine & Verwer
+  /// (1997), est = [12 (y0 - y) + 6 h (f0 + f1)] / 15 = h^3 u_ttt / 15 + O(h^4), as max_i |est_i| / (atol + rtol
+  /// max(|y0_i|, |y_i|)).
+  double error_ratio(const double* y0, const double* f0, const double* y, const double* f1, double h, double rtol,
+                     double atol) const;
+
+ private:
+  struct Coefficients {
+    std::vector<double> mu, nu, mt, gt, ct;
+  };
+  const Coefficients& coefficients(int s);
+  EcSystem& sys_;
+  double rate_, safety_;
+  std::map<int, Coefficients> cache_;
+  std::vector<double> a_, b_, c_;
+};
+
 /// RKL2 stepper: s stages, each one evaluation of F (one operator apply, i.e. one FFT pair for the linear kernel,
 /// four or two convolutions for the nonlinear one), the EC constraints applied to every stage at its stage time
 /// t + c_j dt. Second order in dt; stable for rate dt <= (s^2+s-2)/2; no linear solves. Works with any Operator.
+///
+/// Adaptive (cfg.adaptive): within each macro step [n dt, (n+1) dt] steps h are chosen by Rkl2Step::error_ratio
+/// <= 1; each step uses the smallest stable s for its h (so small steps in the initial layer cost 2-3 stages),
+/// F(y_{n+1}) of an accepted step is the next step's first stage (no extra apply), h_new = h min(2, max(0.2,
+/// 0.8 err^{-1/3})), a rejected step is repeated with h max(0.1, min(0.9, 0.8 err^{-1/3})). First trial step:
+/// cfg.dt_initial, else min(dt, 1/rate).
 std::unique_ptr<ReportingStepper> make_rkl2_stepper(EcSystem& sys, const AdvancedConfig& cfg);
 
 }  // namespace horizon::diffusion

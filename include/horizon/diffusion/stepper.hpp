@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "horizon/diffusion/constraints.hpp"
 #include "horizon/diffusion/domain.hpp"
@@ -34,6 +35,17 @@ class Stepper {
   virtual void step(double* u, std::int64_t n) = 0;
   /// Continues from a saved state u (already constrained): no constraint is re-applied.
   virtual void resume(double* u) = 0;
+  /// Steppers that keep the state in storage of their own (a device, a float copy) leave u behind in step();
+  /// sync(u) then writes the current state into u (padded layout). Default: u is always current.
+  virtual bool owns_state() const { return false; }
+  virtual void sync(double* u) { (void)u; }
+  /// The current values at the given padded indices; u is the caller's array (read unless owns_state()).
+  virtual std::vector<double> gather(const double* u, const std::vector<std::int64_t>& nodes) {
+    std::vector<double> v;
+    v.reserve(nodes.size());
+    for (std::int64_t n : nodes) v.push_back(u[n]);
+    return v;
+  }
 };
 
 struct StepperConfig {

@@ -1,6 +1,8 @@
 // 2D/3D fields as an HDF5 + XDMF time series that ParaView and VisIt open.
 #pragma once
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,11 +16,14 @@
 namespace horizon::io {
 
 /// One named field on the grid, in the grid's x-fastest layout with rows of `row` elements
-/// (grid.padded_x() for FFT buffers, grid.cells[0] for packed arrays).
+/// (grid.padded_x() for FFT buffers, grid.cells[0] for packed arrays). Either `data` points at the values, or
+/// (data null) `value(index)` generates the value at that index of the same layout, e.g. a mask from node kinds
+/// without a full-size array.
 struct FieldView {
   std::string name;
   const double* data = nullptr;
   std::int64_t row = 0;
+  std::function<double(std::int64_t)> value = {};
 };
 
 /// Writes `<dir>/<base>.h5` (one group per output, /step_000000/<field>, with attribute `time`) and
