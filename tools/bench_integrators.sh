@@ -86,14 +86,15 @@ if [[ -n $RKL2_ADAPTIVE ]]; then
     add 3d_rkl2a_rtol$rt "$D3" "${C3[@]}" time.integrator=rkl2 time.dt=0.05 time.rtol=$rt time.atol=$($PY -c "print($rt*1e-2)")
   done
 fi
-for rt in 1e-4 5e-5; do
+for rt in 5e-4 3e-4 1e-4; do
   add 3d_bdf2a_rtol$rt "$D3" "${C3[@]}" time.integrator=bdf2 time.dt=0.05 time.rtol=$rt time.atol=$($PY -c "print($rt*1e-2)")
 done
 if [[ -z ${QUICK:-} ]]; then
+  [[ -n $RKL2_ADAPTIVE ]] && add 3d_rkl2a_rtol2e-3 "$D3" "${C3[@]}" time.integrator=rkl2 time.dt=0.05 time.rtol=2e-3 time.atol=2e-5
+  add 3d_bdf2a_rtol1e-3 "$D3" "${C3[@]}" time.integrator=bdf2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
   for dt in 5e-3 2e-3 1e-3; do add 3d_rkl2_$dt "$D3" "${C3[@]}" time.integrator=rkl2 time.dt=$dt; done
   for dt in 1e-2 5e-3; do add 3d_cn_$dt "$D3" "${C3[@]}" time.integrator=cn time.dt=$dt; done
   for dt in 1e-2 5e-3 2e-3; do add 3d_bdf2_$dt "$D3" "${C3[@]}" time.integrator=bdf2 time.dt=$dt; done
-  add 3d_bdf2a_rtol1e-3 "$D3" "${C3[@]}" time.integrator=bdf2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
 fi
 # --- 2D nonlinear runs (exact solution) ---
 if [[ -z ${SKIP_2D:-} ]]; then

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <memory>
 #include <deque>
 #include <limits>
@@ -22,12 +21,11 @@ constexpr double kPredictorReduction = 0.1;
 
 // Adaptive BDF2: explicit start. While the proposed step needs at most this many RKL2 stages the step is an RKL2
 // step (its own error estimate, no linear solve); the first larger step switches to BDF2 for good, with the RKL2
-// solutions as its history. A BDF2 step costs about 2 + 2 x (GMRES iterations) FFT pairs (6-7 on the cube) and,
-// at equal tolerance, needs about twice as many steps as RKL2 (larger error constant).
-int explicit_start_max_stages() {
-  static const int v = std::getenv("HZ_SSW") ? std::atoi(std::getenv("HZ_SSW")) : 12;
-  return v;
-}
+// solutions as its history. Cost model (64^3 cube): a BDF2 step of the smooth phase costs 2 + 2 x 4.6 GMRES
+// iterations = 11 FFT pairs, and at equal tolerance BDF2 needs about twice as many steps as RKL2 (larger error
+// constant), so RKL2 is cheaper up to about 20 stages per step (measured: switching at 12, 16, 20, 24 stages gave
+// 900, 920, 950, 990 FFT pairs at rtol 3e-4 with errors 4.0e-4, 2.1e-4, 1.45e-4, 1.45e-4).
+constexpr int kExplicitStartMaxStages = 20;
 
 class Bdf2Stepper final : public ReportingStepper {
  public:
@@ -39,7 +37,7 @@ class Bdf2Stepper final : public ReportingStepper {
     xc_.resize(n);
     xp_.resize(n);
     h_next_ = cfg.dt_initial > 0 ? cfg.dt_initial : 1e-3 * cfg.dt;
-    if (cfg.adaptive && explicit_start_max_stages() >= 2) {
+    if (cfg.adaptive) {
       rk_ = std::make_unique<Rkl2Step>(sys, cfg.rate, cfg.safety);
       f0_.resize(n);
       f1_.resize(n);
@@ -77,7 +75,7 @@ class Bdf2Stepper final : public ReportingStepper {
         if (rem <= h * (1 + 1e-9)) h = rem;
         else if (rem < 1.5 * h) h = 0.5 * rem;
         while (true) {
-          if (explicit_ && rk_->stages(h) > explicit_start_max_stages()) explicit_ = false;
+          if (explicit_ && rk_->stages(h) > kExplicitStartMaxStages) explicit_ = false;
           const bool rk = explicit_;
           double err = rk ? take_explicit(t, h) : take(t, h, true);
           const double p = rk || hist_.size() >= 3 ? 3.0 : 2.0;  // error exponent: (order + 1)
@@ -124,11 +122,13 @@ class Bdf2Stepper final : public ReportingStepper {
     const std::vector<double>& x0 = hist_[0];
     if (!f0_valid_) sys_.rhs(x0.data(), t, f0_.data());
     f0_valid_ = true;
-    const double* y = rk_->take(x0.data(), f0_.data(), t, h, rk_->stages(h));
+    const int s = rk_->stages(h);
+    const double* y = rk_->take(x0.data(), f0_.data(), t, h, s);
     rk_->rhs_of_last(t + h, f1_.data());
     std::copy(y, y + sys_.size(), xc_.begin());
     pending_h_ = h;
-    return rk_->error_ratio(x0.data(), f0_.data(), y, f1_.data(), h, cfg_.rtol, cfg_.atol);
+    stage_sum_ += s;
+    return rk_->error_ratio(x0.data(), f0_.data(), y, f1_.data(), h, s, cfg_.rtol, cfg_.atol);
   }
 
   // Computes xc_ = x^{n+1} for the step t -> t + h (history in hist_, steps in hs_). Returns the scaled error
@@ -145,9 +145,20 @@ class Bdf2Stepper final : public ReportingStepper {
       b0 = (1 + w) / (1 + 2 * w);
     }
     sys_.forcing(t + h, f_.data());
-    for (std::size_t i = 0; i < n; ++i) rhs_[i] = a1 * x0[i] + b0 * h * f_[i];
-    if (bdf2)
-      for (std::size_t i = 0; i < n; ++i) rhs_[i] -= a2 * hist_[1][i];
+    const double* X0 = x0.data();
+    const double* X1 = hist_.size() >= 2 ? hist_[1].data() : nullptr;
+    const double* X2 = hist_.size() >= 3 ? hist_[2].data() : nullptr;
+    double* R = rhs_.data();
+    double* P = xp_.data();
+    const double* F = f_.data();
+    const double bh = b0 * h;
+    if (bdf2) {
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i) R[i] = a1 * X0[i] + bh * F[i] - a2 * X1[i];
+    } else {
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i) R[i] = a1 * X0[i] + bh * F[i];
+    }
     // Predictor (initial guess and error estimate).
     double cp = 0.5;  // D_c / (D_c + D_p)
     if (bdf2 && hist_.size() >= 3) {
@@ -157,16 +168,19 @@ class Bdf2Stepper final : public ReportingStepper {
       const double l0 = (s - s1) * (s - s2) / ((s0 - s1) * (s0 - s2));
       const double l1 = (s - s0) * (s - s2) / ((s1 - s0) * (s1 - s2));
       const double l2 = (s - s0) * (s - s1) / ((s2 - s0) * (s2 - s1));
-      for (std::size_t i = 0; i < n; ++i) xp_[i] = l0 * x0[i] + l1 * hist_[1][i] + l2 * hist_[2][i];
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i) P[i] = l0 * X0[i] + l1 * X1[i] + l2 * X2[i];
       const double dc = b0 * h * h * (h + h1), dp = h * (h + h1) * (h + h1 + h2);
       cp = dc / (dc + dp);
     } else if (hist_.size() == 2) {
       const double w = h / hs_[0];
-      for (std::size_t i = 0; i < n; ++i) xp_[i] = x0[i] + w * (x0[i] - hist_[1][i]);
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i) P[i] = X0[i] + w * (X0[i] - X1[i]);
       cp = bdf2 ? 0.0 : h / (2 * h + hs_[0]);  // BE with the linear predictor (fixed-step BDF2: no estimate)
     } else {
-      sys_.rhs(x0.data(), t, f_.data());
-      for (std::size_t i = 0; i < n; ++i) xp_[i] = x0[i] + h * f_[i];
+      sys_.rhs(X0, t, f_.data());
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i) P[i] = X0[i] + h * F[i];
       cp = 0.5;
     }
     std::copy(xp_.begin(), xp_.end(), xc_.begin());
@@ -178,9 +192,12 @@ class Bdf2Stepper final : public ReportingStepper {
     if (!estimate) return 0.0;
     if (!r.converged) return std::numeric_limits<double>::infinity();
     double err = 0;
+    const double* C = xc_.data();
+    const double atol = cfg_.atol, rtol = cfg_.rtol;
+#pragma omp simd reduction(max : err)
     for (std::size_t i = 0; i < n; ++i) {
-      const double sc = cfg_.atol + cfg_.rtol * std::max(std::abs(xc_[i]), std::abs(x0[i]));
-      err = std::max(err, std::abs(cp * (xc_[i] - xp_[i])) / sc);
+      const double sc = atol + rtol * std::max(std::abs(C[i]), std::abs(X0[i]));
+      err = std::max(err, std::abs(cp * (C[i] - P[i])) / sc);
     }
     return err;
   }
@@ -209,7 +226,7 @@ class Bdf2Stepper final : public ReportingStepper {
   std::unique_ptr<Rkl2Step> rk_;  // adaptive: explicit start
   std::vector<double> f0_, f1_;   // F(x^n), F(x^{n+1}) of the explicit start
   bool explicit_ = false, f0_valid_ = false;
-  long long explicit_steps_ = 0;
+  long long explicit_steps_ = 0, stage_sum_ = 0;
   double h_next_ = 0, pending_h_ = 0;
   double dt_min_ = std::numeric_limits<double>::infinity(), dt_max_ = 0;
   long long accepted_ = 0, rejected_ = 0;

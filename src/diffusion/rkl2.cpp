@@ -109,14 +109,24 @@ void Rkl2Step::rhs_of_last(double t, double* f) {
   for (std::int64_t i = 0; i < N; ++i) f[i] = LU[om[i]] + (r ? r[om[i]] : 0.0);
 }
 
-double Rkl2Step::error_ratio(const double* y0, const double* f0, const double* y, const double* f1, double h,
+double rkl2_error_constant(int s) {
+  // R_s(z) = a_s + b_s P_s(1 + w1 z) (Legendre P_s): its z^3 coefficient is b_s w1^3 P_s'''(1) / 6 with
+  // P_s'''(1) = (s+3)! / (48 (s-3)!), so the local error on u' = lambda u is (1/6 - that) (h lambda)^3 u.
+  const double S = s, b = (S * S + S - 2.0) / (2.0 * S * (S + 1.0)), w1 = 4.0 / (S * S + S - 2.0);
+  const double p3 = s < 3 ? 0.0 : (S + 3) * (S + 2) * (S + 1) * S * (S - 1) * (S - 2) / 48.0;
+  return std::abs(1.0 / 6.0 - b * w1 * w1 * w1 * p3 / 6.0);
+}
+
+double Rkl2Step::error_ratio(const double* y0, const double* f0, const double* y, const double* f1, double h, int s,
                              double rtol, double atol) const {
   const std::int64_t N = std::int64_t(sys_.size());
-  const double c6 = 6.0 * h;
+  // [12 (y0 - y) + 6 h (f0 + f1)] = h^3 u_ttt + O(h^4); times the stage count's error constant.
+  const double k = rkl2_error_constant(s);
+  const double c12 = 12.0 * k, c6 = 6.0 * h * k;
   double err = 0;
 #pragma omp parallel for simd num_threads(sys_.threads()) schedule(static) reduction(max : err)
   for (std::int64_t i = 0; i < N; ++i) {
-    const double est = (12.0 * (y0[i] - y[i]) + c6 * (f0[i] + f1[i])) * (1.0 / 15.0);
+    const double est = c12 * (y0[i] - y[i]) + c6 * (f0[i] + f1[i]);
     const double sc = atol + rtol * std::max(std::abs(y0[i]), std::abs(y[i]));
     err = std::max(err, std::abs(est) / sc);
   }
@@ -166,7 +176,7 @@ class Rkl2Stepper final : public ReportingStepper {
         const int s = rk_.stages(h);
         const double* y = rk_.take(y0_.data(), f0_.data(), t, h, s);
         rk_.rhs_of_last(t + h, f1_.data());
-        const double err = rk_.error_ratio(y0_.data(), f0_.data(), y, f1_.data(), h, cfg_.rtol, cfg_.atol);
+        const double err = rk_.error_ratio(y0_.data(), f0_.data(), y, f1_.data(), h, s, cfg_.rtol, cfg_.atol);
         const double fac = !std::isfinite(err) ? 0.1 : err > 0 ? 0.8 * std::pow(err, -1.0 / 3.0) : 2.0;
         if (err <= 1.0) {
           std::copy(y, y + N, y0_.data());

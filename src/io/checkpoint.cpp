@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "horizon/core/errors.hpp"
+#include "h5_handle.hpp"
 
 namespace horizon::io {
 namespace fs = std::filesystem;
@@ -23,40 +24,8 @@ constexpr hsize_t kChunk = hsize_t(1) << 20;
 /// Strings up to this size live in the (checksummed) object header.
 constexpr std::size_t kCompactString = 32 * 1024;
 
-/// Owns one HDF5 identifier and closes it with the matching H5?close.
-class H5Id {
- public:
-  H5Id(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  ~H5Id() { reset(); }
-  H5Id(const H5Id&) = delete;
-  H5Id& operator=(const H5Id&) = delete;
-  H5Id(H5Id&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), close_(o.close_) {}
-  hid_t get() const { return id_; }
-  hid_t release() { return std::exchange(id_, H5I_INVALID_HID); }
-  bool valid() const { return id_ >= 0; }
-  void reset() {
-    if (id_ >= 0) close_(id_);
-    id_ = H5I_INVALID_HID;
-  }
-
- private:
-  hid_t id_;
-  herr_t (*close_)(hid_t);
-};
-
-/// The innermost description on HDF5's error stack (the root cause), as " (HDF5: ...)" or "".
-std::string hdf5_cause() {
-  std::string cause;
-  H5Ewalk2(
-      H5E_DEFAULT, H5E_WALK_DOWNWARD,
-      [](unsigned, const H5E_error2_t* e, void* out) -> herr_t {
-        if (e->desc && *e->desc) *static_cast<std::string*>(out) = e->desc;
-        return 0;
-      },
-      &cause);
-  H5Eclear2(H5E_DEFAULT);
-  return cause.empty() ? std::string() : " (HDF5: " + cause + ")";
-}
+using detail::H5Id;
+using detail::hdf5_cause;
 
 void check_name(const fs::path& path, const char* kind, const std::string& name) {
   if (name.empty() || name == "." || name.find('/') != std::string::npos)

@@ -174,7 +174,8 @@ TEST(DiffusionTimeIntegrators, SteadyMatchesLongTransient1D) {
   EXPECT_LT(st["solver"]["steady_relative_residual"].get<double>(), 1e-10);
 }
 
-// Adaptive BDF2: tighter tolerances give smaller errors, with bounded GMRES iterations per step.
+// Adaptive BDF2: tighter tolerances give smaller errors, with bounded GMRES iterations per step (this mildly stiff
+// 1D problem runs on the explicit RKL2 start throughout; AdaptiveBeatsEulerOnDiscontinuousStart checks the switch).
 TEST(DiffusionTimeIntegrators, AdaptiveBdf2ToleranceControlsError) {
   auto ref = run(deck1d("rk4", 0.001, 1.0));
   auto adaptive = [&](double rtol) {
@@ -184,9 +185,9 @@ TEST(DiffusionTimeIntegrators, AdaptiveBdf2ToleranceControlsError) {
     t.replace(t.find("force_dt: true"), 14, tol);
     return run(t);
   };
-  auto a = adaptive(1e-5), b = adaptive(1e-8);
+  auto a = adaptive(1e-5), b = adaptive(1e-9);
   double ea = probe_diff(a, ref), eb = probe_diff(b, ref);
-  std::printf("adaptive bdf2: rtol 1e-5: err %.3e steps %lld; rtol 1e-8: err %.3e steps %lld (iters max %d)\n", ea,
+  std::printf("adaptive bdf2: rtol 1e-5: err %.3e steps %lld; rtol 1e-9: err %.3e steps %lld (iters max %d)\n", ea,
               a["solver"]["accepted_steps"].get<long long>(), eb, b["solver"]["accepted_steps"].get<long long>(),
               b["solver"]["krylov_iterations_max"].get<int>());
   EXPECT_LT(ea, 5e-4);
@@ -427,14 +428,27 @@ TEST(DiffusionTimeIntegrators, AdaptiveBeatsEulerOnDiscontinuousStart) {
     AdvancedConfig cfg;
     cfg.integrator = integ;
     cfg.adaptive = true;
-    cfg.rtol = std::string(integ) == "rkl2" ? 5e-4 : 5e-5;
+    cfg.rtol = 5e-4;
     cfg.atol = cfg.rtol * 1e-2;
     auto a = run_api(c, cfg, T, 2);
     const double ea = err_at(a.omega, 1);
-    const long long applies = a.report["operator_applies"].get<long long>();
-    std::printf("24^3 cube start: euler %d steps err %.3e; %s adaptive: err %.3e, %lld applies, %lld steps\n", 2 * ne, ee,
-                integ, ea, applies, a.report["accepted_steps"].get<long long>());
+    const auto& R = a.report;
+    const long long applies = R["operator_applies"].get<long long>();
+    // FFT pairs: operator applies + one preconditioner apply per GMRES iteration and per solve
+    const long long ffts = applies + (R.contains("krylov_iterations_total") ? R["krylov_iterations_total"].get<long long>() +
+                                                                                 R["linear_solves"].get<long long>() : 0);
+    std::printf("24^3 cube start: euler %d steps err %.3e; %s adaptive: err %.3e, %lld applies, %lld FFT pairs, %lld steps\n",
+                2 * ne, ee, integ, ea, applies, ffts, R["accepted_steps"].get<long long>());
     EXPECT_LE(ea, ee) << integ;
-    EXPECT_LT(applies, 2 * ne / 3) << integ;
+    EXPECT_LT(ffts, 2 * ne / 3) << integ;
+    if (std::string(integ) == "bdf2") {  // explicit RKL2 start, then BDF2 once a step needs more than 20 stages
+      const auto L = run_api(c, cfg, T, 10).report;  // to t = 0.5
+      const long long ns = L["rkl2_start_steps"].get<long long>();
+      std::printf("  to t = 0.5: %lld RKL2 start steps of %lld, %lld GMRES iterations\n", ns,
+                  L["accepted_steps"].get<long long>(), L["krylov_iterations_total"].get<long long>());
+      EXPECT_GT(ns, 0);
+      EXPECT_LT(ns, L["accepted_steps"].get<long long>());
+      EXPECT_GT(L["krylov_iterations_total"].get<long long>(), 0);
+    }
   }
 }

@@ -31,9 +31,9 @@ struct AdvancedConfig {
   double rate = 0;         ///< spectral-radius bound of F (1/time), stiffness_rate(); rkl2 picks s from it
   double safety = 0.9;     ///< rkl2: stages so that rate dt / safety <= (s^2 + s - 2)/2
   int stages = 0;          ///< rkl2: a fixed stage count (0: the smallest stable one); must not be below it
-  bool adaptive = false;   ///< bdf2 only: variable steps controlled by rtol/atol
+  bool adaptive = false;   ///< bdf2, rkl2: variable steps controlled by rtol/atol (deck: bdf2 only so far)
   double rtol = 1e-4, atol = 1e-6;
-  double dt_initial = 0;   ///< adaptive: first trial step (0: 1e-3 dt)
+  double dt_initial = 0;   ///< adaptive: first trial step (0: bdf2 1e-3 dt, rkl2 min(dt, 1/rate))
   KrylovSettings krylov;
   int threads = 0;
   Planner planner = Planner::measure;

@@ -13,6 +13,10 @@ namespace horizon::diffusion {
 /// the smallest s with rate dt / safety <= (s^2 + s - 2)/2 (RKL2's real stability interval).
 int rkl2_stages(double rate, double dt, double safety);
 
+/// Local error constant C_s of the s-stage RKL2 step on linear problems: y_1 - u(h) = C_s h^3 u''' + O(h^4);
+/// 1/6 at s = 2, decreasing to about 0.056 for large s.
+double rkl2_error_constant(int s);
+
 /// One RKL2 step on the EC system, shared by the rkl2 stepper and the explicit start of adaptive BDF2.
 /// Each stage is one pass over Omega that reads F(Y_{j-1}) from the operator output and writes Y_j both to its
 /// vector and into EcSystem::field(), so a stage costs one operator apply and one constraint pass, no gathers.
@@ -26,11 +30,11 @@ class Rkl2Step {
   const double* take(const double* y0, const double* f0, double t, double h, int s);
   /// f <- F(Y_s, t) for the Y_s of the last take (one apply, no scatter).
   void rhs_of_last(double t, double* f);
-  /// Local error estimate of the second-order step y0 -> y (f0 = F(y0), f1 = F(y)) of Sommeijer, Shampine & Verwer
-  /// (1997), est = [12 (y0 - y) + 6 h (f0 + f1)] / 15 = h^3 u_ttt / 15 + O(h^4), as max_i |est_i| / (atol + rtol
-  /// max(|y0_i|, |y_i|)).
-  double error_ratio(const double* y0, const double* f0, const double* y, const double* f1, double h, double rtol,
-                     double atol) const;
+  /// Local error estimate of the s-stage step y0 -> y (f0 = F(y0), f1 = F(y)), as max_i |est_i| / (atol + rtol
+  /// max(|y0_i|, |y_i|)): est = C_s [12 (y0 - y) + 6 h (f0 + f1)], the bracket = h^3 u_ttt + O(h^4) (the
+  /// estimate of Sommeijer, Shampine & Verwer 1997, there with C = 1/15), C_s = rkl2_error_constant(s).
+  double error_ratio(const double* y0, const double* f0, const double* y, const double* f1, double h, int s,
+                     double rtol, double atol) const;
 
  private:
   struct Coefficients {
@@ -48,7 +52,7 @@ class Rkl2Step {
 /// t + c_j dt. Second order in dt; stable for rate dt <= (s^2+s-2)/2; no linear solves. Works with any Operator.
 ///
 /// Adaptive (cfg.adaptive): within each macro step [n dt, (n+1) dt] steps h are chosen by Rkl2Step::error_ratio
-/// <= 1; each step uses the smallest stable s for its h (so small steps in the initial layer cost 2-3 stages),
+/// <= 1 (the estimate scaled to the step's own error constant); each step uses the smallest stable s for its h (so small steps in the initial layer cost 2-3 stages),
 /// F(y_{n+1}) of an accepted step is the next step's first stage (no extra apply), h_new = h min(2, max(0.2,
 /// 0.8 err^{-1/3})), a rejected step is repeated with h max(0.1, min(0.9, 0.8 err^{-1/3})). First trial step:
 /// cfg.dt_initial, else min(dt, 1/rate).
