@@ -3,14 +3,15 @@
 # (fixed and adaptive), Crank-Nicolson, BDF2 (fixed and adaptive) on the 3D cube (64^3 default, to t = 1, nu = 10)
 # and RKL2 against Euler on the 2D nonlinear example (N = 128, t = 5, against its exact solution).
 # Usage: tools/bench_integrators.sh [OUTDIR]
-#   env: HORIZON=binary  CELLS=64  REPEATS=1  QUICK=1 (fewer runs)  REF=euler|rkl2  EULER_T=t  SKIP_2D=1
+#   env: HORIZON=binary  CELLS=64  REPEATS=1  QUICK=1 (fewer runs)  REF=euler|rkl2|bdf2  EULER_T=t  SKIP_2D=1
 # The accuracy measure (tools/bench_integrators_report.py): max over the 5 probes of |u - u_ref| at
 # t = 0.05, 0.1, 0.2, 0.5 (linear interpolation in the every-step probe history; the adaptive and implicit runs
 # land on these times), plus the t = 1 probes, mid-plane slices and mean_u for information.
 # Reference (REF): euler = Richardson-extrapolated forward Euler (4 u(dt/4) - u(dt)) / 3, dt = 5.5e-5 (default up
-# to 64^3); rkl2 = adaptive RKL2 at rtol 1e-6, atol 1e-8 (default above 64^3, where the dt/4 Euler run would take
-# hours; at 64^3 it is within 1e-5 of the Richardson reference, see docs/benchmarks.md). The reference run is kept
-# and reused when OUTDIR/ref_*/summary.json exists (REF_RERUN=1 to redo it).
+# to 64^3); above 64^3, where the dt/4 Euler run would take an hour: rkl2 = adaptive RKL2 at rtol 1e-6, atol 1e-8
+# (default when the binary accepts adaptive rkl2), else bdf2 = adaptive BDF2 at rtol 1e-6, atol 1e-8, solver.tol
+# 1e-10. At 64^3 they are within 3.6e-6 and 4.4e-6 of the Richardson reference (docs/benchmarks.md). The reference
+# run is kept and reused when OUTDIR/ref_*/summary.json exists (REF_RERUN=1 to redo it).
 # EULER_T (default 1; 0.2 above 64^3): forward Euler runs to this time only; the report extrapolates its wall time
 # linearly in steps to t = 1 (the cost per step is constant) and says so. Its error is then measured at the times
 # <= EULER_T (at 64^3 its error at t = 0.5 is 2.5e-8, four orders below the maximum at t = 0.05).
@@ -21,7 +22,6 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 OUT=${1:-$ROOT/out/bench/integrators}
 CELLS=${CELLS:-64}
 REPEATS=${REPEATS:-1}
-if [[ -z "${REF:-}" ]]; then REF=euler; ((CELLS > 64)) && REF=rkl2; fi
 if [[ -z "${EULER_T:-}" ]]; then EULER_T=1; ((CELLS > 64)) && EULER_T=0.2; fi
 PY=/usr/bin/python3
 if [[ -z "${HORIZON:-}" ]]; then
@@ -39,6 +39,10 @@ C2=(discretization.cells="[128,128]" output.fields=false output.slices=false out
 # Adaptive RKL2 needs time.rtol/atol with time.integrator: rkl2 in the deck parser (see docs/benchmarks.md).
 RKL2_ADAPTIVE=1
 "$HORIZON" check "$D3" reference=null time.integrator=rkl2 time.dt=0.05 time.rtol=1e-3 >/dev/null 2>&1 || RKL2_ADAPTIVE=
+if [[ -z "${REF:-}" ]]; then
+  REF=euler
+  if ((CELLS > 64)); then REF=bdf2; [[ -n $RKL2_ADAPTIVE ]] && REF=rkl2; fi
+fi
 {
   echo "binary: $HORIZON ($(stat -c %y "$HORIZON"))"
   grep -h '^CMAKE_BUILD_TYPE' "$(dirname "$HORIZON")/CMakeCache.txt" 2>/dev/null || true
@@ -73,10 +77,15 @@ if [[ $REF == euler ]]; then
   if [[ ! -f $OUT/ref_euler_dt4/summary.json || -n ${REF_RERUN:-} ]]; then
     "$HORIZON" run "$D3" "${C3[@]}" time.integrator=euler time.dt=1.375e-5 --out "$OUT/ref_euler_dt4"
   fi
-else
-  [[ -n $RKL2_ADAPTIVE ]] || { echo "REF=rkl2 needs adaptive rkl2 in the binary" >&2; exit 1; }
+elif [[ $REF == rkl2 ]]; then
+  [[ -n $RKL2_ADAPTIVE ]] || { echo "REF=rkl2 needs adaptive rkl2 in the binary (use REF=bdf2)" >&2; exit 1; }
   if [[ ! -f $OUT/ref_rkl2/summary.json || -n ${REF_RERUN:-} ]]; then
     "$HORIZON" run "$D3" "${C3[@]}" time.integrator=rkl2 time.dt=0.05 time.rtol=1e-6 time.atol=1e-8 --out "$OUT/ref_rkl2"
+  fi
+else
+  if [[ ! -f $OUT/ref_bdf2/summary.json || -n ${REF_RERUN:-} ]]; then
+    "$HORIZON" run "$D3" "${C3[@]}" time.integrator=bdf2 time.dt=0.05 time.rtol=1e-6 time.atol=1e-8 solver.tol=1e-10 \
+      --out "$OUT/ref_bdf2"
   fi
 fi
 # --- 3D runs ---

@@ -68,10 +68,15 @@ def label(name, s):
 
 
 def meta_value(key, default=None):
+    """value of `key: value` in meta.txt (a line may hold several `key: value` fields separated by ';')"""
     try:
         for line in open(os.path.join(out, "meta.txt")):
             if line.startswith(key + ":"):
-                return line.split(":", 1)[1].split(";")[0].strip()
+                return line.split(":", 1)[1].split(" (")[0].strip() if key == "binary" else line.split(":", 1)[1].split(";")[0].strip()
+            for field in line.split(";"):
+                k, _, v = field.partition(":")
+                if k.strip() == key and key != "binary":
+                    return v.strip()
     except OSError:
         pass
     return default
@@ -79,8 +84,9 @@ def meta_value(key, default=None):
 
 lines = []
 # ---------------- 3D ----------------
-ref_kind = meta_value("reference") or ("rkl2" if os.path.exists(os.path.join(out, "ref_rkl2")) else "euler")
-ref_d = os.path.join(out, "ref_euler_dt4" if ref_kind == "euler" else "ref_rkl2")
+ref_kind = meta_value("reference") or next((k for k in ("euler", "rkl2", "bdf2")
+                                             if os.path.exists(os.path.join(out, "ref_euler_dt4" if k == "euler" else "ref_" + k))), "euler")
+ref_d = os.path.join(out, "ref_euler_dt4" if ref_kind == "euler" else "ref_" + ref_kind)
 eul_d = os.path.join(out, "3d_euler_5.5e-5")
 EULER_STEPS_T1 = 18182  # ceil(1 / 5.5e-5): the paper's run to t = 1
 rows3 = []
@@ -98,7 +104,7 @@ if os.path.exists(ref_d) and os.path.exists(eul_d):
         ref = sample(pr_r)
         sl_ref = {k: sl_r[k][:, 2] for k in sl_r}
         mean_ref = sr["mean_u"]
-        ref_text = "adaptive RKL2, rtol 1e-6, atol 1e-8"
+        ref_text = ("adaptive RKL2" if ref_kind == "rkl2" else "adaptive BDF2 (solver.tol 1e-10)") + ", rtol 1e-6, atol 1e-8"
     for d in sorted(glob.glob(os.path.join(out, "3d_*"))):
         if not os.path.exists(os.path.join(d, "summary.json")) or ".r" in os.path.basename(d):
             continue
@@ -174,7 +180,7 @@ if rows3:
         rr = sorted([r for r in rows3 if r["integ"] == integ], key=lambda r: r["wall"])
         ax.loglog([r["wall"] for r in rr], [r["e_tr"] for r in rr], "o-", label=integ)
         for r in rr:
-            ax.annotate(r["par"].replace("dt ", ""), (r["wall"], r["e_tr"]), fontsize=7)
+            ax.annotate(r["par"].replace("dt ", "").split(",")[0], (r["wall"], r["e_tr"]), fontsize=7)
     ax.axhline(e_eu["e_tr"], color="gray", ls=":", lw=1)
     ax.set_xlabel("wall s (1 thread)"); ax.set_ylabel("max |u - u_ref| at probes, t = 0.05..0.5")
     ax.set_title(f"3D cube {se['cells'][0]}^3 to t = 1 (dotted: Euler's error)"); ax.grid(True, which="both", alpha=.3); ax.legend()

@@ -1,11 +1,12 @@
-// BDF2 (variable step, optionally adaptive with a Milne-device error estimate) over the linear EC system.
+// BDF2 (variable step, optionally adaptive with a Milne-device error estimate and an explicit RKL2 start) over the
+// linear EC system.
 #include "horizon/diffusion/bdf2.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <memory>
 #include <deque>
 #include <limits>
+#include <memory>
 
 #include <fmt/format.h>
 
@@ -127,7 +128,6 @@ class Bdf2Stepper final : public ReportingStepper {
     rk_->rhs_of_last(t + h, f1_.data());
     std::copy(y, y + sys_.size(), xc_.begin());
     pending_h_ = h;
-    stage_sum_ += s;
     return rk_->error_ratio(x0.data(), f0_.data(), y, f1_.data(), h, s, cfg_.rtol, cfg_.atol);
   }
 
@@ -226,7 +226,7 @@ class Bdf2Stepper final : public ReportingStepper {
   std::unique_ptr<Rkl2Step> rk_;  // adaptive: explicit start
   std::vector<double> f0_, f1_;   // F(x^n), F(x^{n+1}) of the explicit start
   bool explicit_ = false, f0_valid_ = false;
-  long long explicit_steps_ = 0, stage_sum_ = 0;
+  long long explicit_steps_ = 0;
   double h_next_ = 0, pending_h_ = 0;
   double dt_min_ = std::numeric_limits<double>::infinity(), dt_max_ = 0;
   long long accepted_ = 0, rejected_ = 0;

@@ -448,13 +448,14 @@ void DiffusionProblem::read(const DeckNode& root) {
   }
   adv_.adaptive = tm.has("rtol") || tm.has("atol");
   if (adv_.adaptive) {
-    if (integrator_name_ != "bdf2") tm.fail_at(tm.has("rtol") ? "rtol" : "atol", "time.rtol/atol (adaptive steps) need time.integrator: bdf2");
+    if (integrator_name_ != "bdf2" && integrator_name_ != "rkl2")
+      tm.fail_at(tm.has("rtol") ? "rtol" : "atol", "time.rtol/atol (adaptive steps) need time.integrator: bdf2 or rkl2");
     adv_.rtol = tm.number("rtol", 1e-4);
     adv_.atol = tm.number("atol", 1e-6);
     if (!(adv_.rtol >= 0) || !(adv_.atol >= 0) || adv_.rtol + adv_.atol <= 0)
       tm.fail_at("rtol", "expected rtol >= 0, atol >= 0, not both 0");
     adv_.dt_initial = tm.number("dt_initial", 0.0);
-    if (adv_.dt_initial < 0) tm.fail_at("dt_initial", "expected dt_initial >= 0 (0: 1e-3 dt)");
+    if (adv_.dt_initial < 0) tm.fail_at("dt_initial", "expected dt_initial >= 0 (0: bdf2 1e-3 dt, rkl2 min(dt, 1/rate))");
   }
   bool force = tm.boolean("force_dt", false);
   double safety = tm.number("safety", 0.9);
@@ -543,7 +544,7 @@ void DiffusionProblem::read(const DeckNode& root) {
     } else if (dt_text == "auto") {
       if (!adv_.adaptive)
         tm.fail_at("dt", fmt::format("{} needs a step time.dt (it is not limited by the explicit stability bound {:.6g}); "
-                                     "or give time.rtol/atol with bdf2 (then dt is the output interval, auto = t_final)",
+                                     "or give time.rtol/atol with bdf2 or rkl2 (then dt is the output interval, auto = t_final)",
                                      integrator_name_, dt_limit_));
       dt_ = t_final_;
       tm.set_resolved("dt", YAML::Node(dt_));
@@ -554,6 +555,7 @@ void DiffusionProblem::read(const DeckNode& root) {
     adv_.dt = dt_;
     if (tm.has("stages")) {
       if (integrator_name_ != "rkl2") tm.fail_at("stages", "time.stages applies to time.integrator: rkl2 only");
+      if (adv_.adaptive) tm.fail_at("stages", "time.stages applies to fixed-step rkl2 (adaptive steps pick s per step)");
       adv_.stages = int(tm.integer("stages"));
       const int smin = rkl2_stages(rate, dt_, safety);
       if (adv_.stages < smin)
@@ -639,6 +641,7 @@ void DiffusionProblem::preflight_memory(const DeckNode& root) {
     for (const auto& f : list) m.bc_time = m.bc_time || !f.value.independent_of("t");
   for (const auto& v : bspec_.cutout_volume) m.bc_time = m.bc_time || (v && !v->independent_of("t"));
   m.krylov_restart = adv_.krylov.restart;
+  m.adaptive = adv_.adaptive;
   m.delta = delta_;
   auto og = estimate_omega_gamma(grid_, dspec_, delta_);
   m.omega = og[0];

@@ -91,7 +91,6 @@ preflight::MemoryEstimate estimate_memory(const MemoryModel& m) {
   // Stepper (and operator) buffers in the time loop, and the extra bytes held only while it is built.
   preflight::MemoryEstimate loop;
   double ctor_extra = 0;
-  double solver_transient = 0;  // held during a step only (GMRES basis)
   auto fft_operator = [&](preflight::MemoryEstimate& e) {
     double b = pad + spec;  // plan buffer + spectral multiplier
     if (m.nonlinear) {
@@ -139,14 +138,18 @@ preflight::MemoryEstimate estimate_memory(const MemoryModel& m) {
       ++plans;
     }
     double vectors = 0;
-    if (m.integrator == "rkl2") vectors = 6;
+    if (m.integrator == "rkl2") vectors = m.adaptive ? 6 : 5;  // adaptive: + the error-estimate vector
     else if (m.integrator == "cn" || m.integrator == "backward_euler") vectors = 5;
-    else if (m.integrator == "bdf2") vectors = 7;  // 3 history levels + 4 work vectors
+    else if (m.integrator == "bdf2") vectors = m.adaptive ? 12 : 7;  // 3 history levels + 4 work; adaptive: + RKL2 start
     else vectors = 4;  // steady
     loop.add(fmt::format("{} vectors ({} x |Omega|)", m.integrator, vectors), vectors * 8 * O);
-    // GMRES keeps the basis vectors it used (restart + 1 at most) and two work vectors. With the periodic FFT
-    // preconditioner a solve takes a few iterations: counted as min(restart, 10) + 1 (docs/reliability.md).
-    if (implicit) solver_transient = (std::min(double(m.krylov_restart), 10.0) + 3) * 8 * O;
+    // GMRES keeps, for the whole run, the basis vectors it has used (restart + 1 at most) and its work vectors. With
+    // the periodic FFT preconditioner a solve takes a few iterations: counted as min(restart, 10) + 3
+    // (docs/reliability.md).
+    if (implicit) {
+      const int kept = std::min(m.krylov_restart, 10) + 3;
+      loop.add(fmt::format("GMRES basis and work vectors ({} x |Omega|)", kept), double(kept) * 8 * O);
+    }
   }
 
   const double stepper_bytes = loop.bytes();
@@ -168,9 +171,7 @@ preflight::MemoryEstimate estimate_memory(const MemoryModel& m) {
     const double plane = double(g.cells[0]) * double(std::max(g.cells[1], g.cells[2]));
     output = std::max(output, 200 * plane * (g.dim == 3 ? 2 : 1));
   }
-  if (solver_transient > output) loop.add(fmt::format("GMRES basis and work vectors ({} of |Omega|)",
-                                                      std::min(m.krylov_restart, 10) + 3), solver_transient);
-  else loop.add("output packing (transient)", output);
+  loop.add("output packing (transient)", output);
   loop.add("FFTW plans", plan_bytes);
   loop.add("process (code, libraries, threads)", base);
   loop.phase = "time loop";

@@ -250,6 +250,13 @@ TEST(DiffusionTimeIntegrators, DeckErrors) {
   a.replace(a.find("dt: 0.100000"), 12, "dt: auto");
   EXPECT_NE(err(a).find("needs a step time.dt"), std::string::npos) << err(a);
   EXPECT_NE(err(deck1d("cn", 0.1, 1.0, "constraint: {method: vp, penalty: 0.01}\n")).find("ec only"), std::string::npos);
+  // Adaptive rkl2 is accepted from a deck; its stage count is then chosen per step, so time.stages is refused.
+  std::string k = deck1d("rkl2", 0.1, 1.0);
+  k.replace(k.find("force_dt: true"), 14, "rtol: 1e-4");
+  EXPECT_EQ(err(k), "");
+  std::string ks = k;
+  ks.replace(ks.find("rtol: 1e-4"), 10, "rtol: 1e-4, stages: 5");
+  EXPECT_NE(err(ks).find("fixed-step rkl2"), std::string::npos) << err(ks);
 }
 
 // ---------------------------------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-// Variable-step BDF2 for the linear EC system, fixed-step or adaptive with a predictor-based (Milne) error estimate.
+// Variable-step BDF2 for the linear EC system, fixed-step or adaptive (explicit RKL2 start, predictor-based error estimate).
 #pragma once
 #include <memory>
 
