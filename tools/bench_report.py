@@ -32,9 +32,10 @@ def main(d):
     out.append(f"Load average at report time: `{sh('cat /proc/loadavg')}` (an idle 2-core machine reads < 0.3).\n")
     out.append("### Machine\n")
     out.append("```\n" + sh("lscpu | grep -E 'Model name|^CPU\\(s\\)|Thread|MHz|L1d|L2|L3'") + "\n" + sh("free -g") + "\n```\n")
-    fftw = sh('dpkg-query -W -f="${Package} ${Version}\\n" libfftw3-double3 libfftw3-single3')
-    out.append(f"FFTW: `{fftw}`\n")
+    fftw = sh("dpkg-query -W -f='${Package} ${Version}; ' libfftw3-double3 libfftw3-single3")
     steps = sorted(glob.glob(os.path.join(d, "step_*.json")))
+    built = (load(steps[0]) or {}).get("machine", {}).get("fftw", "") if steps else ""
+    out.append(f"FFTW: `{fftw.strip()}` (fftw_version: `{built}`)\n")
     if steps:
         out.append("### FCBM step vs raw FFT pair (3D cube, in-place r2c + c2r on the same buffer)\n")
         out.append("| cells | precision | threads | step min ms | step median ms | FFT pair min ms | FFT pair median ms | step_over_fft (min) | step_over_fft (median) | target ≤ 1.3 | projected 18,182 steps (min) |")
