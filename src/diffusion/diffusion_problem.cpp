@@ -51,11 +51,6 @@ extern "C" void on_signal(int sig) { g_signal.store(sig); }
 
 std::string fmt_g(double v) { return fmt::format("{:.17g}", v); }
 
-/// The blow-up bound is this factor times the largest of 1, max|u0|, the boundary data and t_final max|source|
-/// (docs/reliability.md): far above what the maximum principle allows a stable run, reached within a few dozen
-/// steps by an unstable one (whose error grows geometrically).
-constexpr double kBlowupFactor = 1e6;
-
 /// FNV-1a 64-bit hash of `s` as 16 hex digits (the checkpoint's deck_hash).
 std::string deck_hash(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
@@ -775,6 +770,8 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
     dr.fields = fields_;
     dr.threads = threads_;
     dr.deck_text = deck_text_;
+    dr.t_final = t_final_;
+    dr.dt_advice = dt_advice();
     restart_.reset();  // checked above; rank 0 of the slab engine reads it again and scatters the planes
     return run_mpi(dr, out, options);
   }

@@ -14,6 +14,7 @@
 #include "horizon/core/parallel.hpp"
 #include "horizon/core/version.hpp"
 #include "horizon/diffusion/distributed.hpp"
+#include "horizon/diffusion/stepper.hpp"
 #include "horizon/io/checkpoint.hpp"
 #include "horizon/io/field_series.hpp"
 #include "horizon/mpi/slab.hpp"
@@ -375,6 +376,34 @@ nlohmann::json run_mpi(const DiffusionRun& r, const OutputDir& out, const RunOpt
     stepper.initialize(u.data(), 0.0);
   }
 
+  // The blow-up bound (docs/reliability.md): kBlowupFactor x the largest of 1, max|u0|, the boundary data (here: the
+  // constrained initial state on this rank's nodes, or the restart state) and t_final max|source(x, 0)|.
+  double bound_scale = std::max(1.0, u0_norm);
+  for (std::int64_t q = off; q < off + s.local.padded_size(); ++q)
+    if (std::isfinite(u[q])) bound_scale = std::max(bound_scale, std::abs(u[q]));
+  if (src) {
+    std::vector<double> rv(std::size_t(next), 0.0);
+    src->evaluate_at(dom.omega, nullptr, 0.0, rv.data());
+    for (std::int64_t q : dom.omega) bound_scale = std::max(bound_scale, r.t_final * std::abs(rv[std::size_t(q)]));
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &bound_scale, 1, MPI_DOUBLE, MPI_MAX, comm);
+  const double bound = kBlowupFactor * bound_scale;
+  // Collective solution check at output times, checkpoints and the end: "" or the failure reason (same on all ranks).
+  auto check_solution = [&](std::int64_t step, double t) -> std::string {
+    double v[2] = {0.0, 0.0};  // non-finite flag, max|u| on Omega
+    for (std::int64_t q : dom.omega) {
+      if (!std::isfinite(u[q])) v[0] = 1.0;
+      else v[1] = std::max(v[1], std::abs(u[q]));
+    }
+    MPI_Allreduce(MPI_IN_PLACE, v, 2, MPI_DOUBLE, MPI_MAX, comm);
+    if (v[0] > 0) return fmt::format("the solution is not finite at step {} (t = {:.6g}){}", step, t, r.dt_advice);
+    if (v[1] > bound)
+      return fmt::format("the solution blew up at step {} (t = {:.6g}): max|u| on Omega = {:.6g} exceeds the bound "
+                         "{:.6g} ({:g} x {:.6g}, the largest of 1, |u0|, the boundary data and t_final |source|){}",
+                         step, t, v[1], bound, kBlowupFactor, bound_scale, r.dt_advice);
+    return {};
+  };
+
   // Probes: the owner of each nearest node contributes its value, the others -inf (one MAX reduction per step).
   const double kNone = -std::numeric_limits<double>::infinity();
   std::vector<std::int64_t> probe_at;  // ext index on the owner, -1 elsewhere
@@ -479,7 +508,9 @@ nlohmann::json run_mpi(const DiffusionRun& r, const OutputDir& out, const RunOpt
   const double fft0 = op.fft_seconds(), halo0 = halo.seconds();
   std::int64_t n = n0_step;
   int sig = 0;
-  std::string checkpoint_file;
+  std::string checkpoint_file;  // the latest checkpoint written (every one passed check_solution first)
+  std::int64_t checkpoint_step = -1;
+  std::string failure;  // why the run failed ("" while it has not); the same on every rank
   for (; n < r.steps; ++n) {
     const double ts = now();
     stepper.step(u.data(), n);
@@ -489,16 +520,33 @@ nlohmann::json run_mpi(const DiffusionRun& r, const OutputDir& out, const RunOpt
     reduce_step(t, g_signal.load());
     if (exact) {
       const double e = red[1];
-      if (!std::isfinite(e)) throw RuntimeError(fmt::format("the solution blew up at step {} (t = {})", st, t));
+      if (!std::isfinite(e)) {  // the same failure path as the output-time check (red is the same on every rank)
+        failure = check_solution(st, t);
+        if (failure.empty())
+          failure = fmt::format("the error against the exact solution is not finite at step {} (t = {:.6g}){}", st, t,
+                                r.dt_advice);
+        ++n;
+        break;
+      }
       max_err = std::max(max_err, e);
       if (r.every > 0 && st % r.every == 0) error_history.push_back({{"step", st}, {"t", t}, {"error", e}});
     }
     record_probes(st, t);
     const double to = now();
-    if (r.every > 0 && st % r.every == 0 && st != r.steps) write_output(st, t);
-    if (r.checkpoint_every > 0 && st % r.checkpoint_every == 0) {
+    const bool at_output = r.every > 0 && st % r.every == 0;
+    const bool at_checkpoint = r.checkpoint_every > 0 && st % r.checkpoint_every == 0;
+    if (at_output || at_checkpoint) {
+      failure = check_solution(st, t);
+      if (!failure.empty()) {
+        ++n;
+        break;
+      }
+    }
+    if (at_output && st != r.steps) write_output(st, t);
+    if (at_checkpoint) {
       checkpoint_file = fmt::format("checkpoint_{:06d}.h5", st);
       checkpoint(st, checkpoint_file);
+      checkpoint_step = st;
     }
     output_s += now() - to;
     if (progress) {
@@ -518,14 +566,28 @@ nlohmann::json run_mpi(const DiffusionRun& r, const OutputDir& out, const RunOpt
   }
   std::signal(SIGINT, old_int);
   std::signal(SIGTERM, old_term);
-  if (progress && sig) std::fprintf(stderr, "\n");
   const std::int64_t done = n;
   const double t_end = double(done) * r.dt;
   const double loop_s = now() - loop_start;
 
+  if (failure.empty()) failure = check_solution(done, t_end);  // at the end, and never checkpoint a bad state
+  if (progress && (sig || !failure.empty())) std::fprintf(stderr, "\n");
+
   nlohmann::json summary;
   summary["problem"] = "diffusion";
-  if (sig) {
+  if (!failure.empty()) {
+    summary["status"] = "failed";
+    summary["exit_code"] = int(kExitRuntime);
+    summary["failed_at_step"] = done;
+    if (!checkpoint_file.empty()) {
+      summary["last_good_checkpoint"] = checkpoint_file;
+      summary["last_good_step"] = checkpoint_step;
+      failure += fmt::format("; the last good checkpoint is {} (step {})", checkpoint_file, checkpoint_step);
+    } else if (r.checkpoint_every > 0) {
+      failure += "; no checkpoint was written before the failure";
+    }
+    summary["reason"] = failure;
+  } else if (sig) {
     checkpoint_file = "checkpoint_interrupted.h5";
     checkpoint(done, checkpoint_file);
     summary["status"] = "interrupted";

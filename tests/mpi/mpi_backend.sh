@@ -80,6 +80,19 @@ else
   # A changed deck is refused on every rank (an input error, exit 2, no hang).
   expect 2 "different deck" -- "${MPIRUN[@]}" -np 2 "$H" run "$DECK" "${ARGS[@]}" "${C[@]}" diffusivity=11 --out bad -q \
     --backend mpi --restart w2/checkpoint_000008.h5
+  # Blow-up on 2 ranks (dt 10 x the stable limit, forced): exit 1, status failed with the step and the dt advice,
+  # the last good checkpoint named and readable (a restart from it runs again).
+  lim=$(summary ref "['dt_limit']")
+  dt10=$("$PYTHON" -c "print(10 * $lim)")
+  tf=$("$PYTHON" -c "print(80 * 10 * $lim)")
+  expect 1 "blew up" -- "${MPIRUN[@]}" -np 2 "$H" run "$DECK" "${ARGS[@]}" time.dt=$dt10 time.force_dt=true time.t_final=$tf \
+    output.every=4 output.checkpoint_every=4 --out blow -q --backend mpi
+  [ "$(summary blow "['status']")" = failed ] && ok || bad "blow-up: status is not failed"
+  summary blow "['reason']" | grep -q "use time.dt <=" && ok || bad "blow-up: no dt advice in the reason"
+  good=$(summary blow "['last_good_checkpoint']")
+  [ -f "blow/$good" ] && ok || bad "blow-up: the last good checkpoint $good is missing"
+  expect 1 "blew up" -- "${MPIRUN[@]}" -np 2 "$H" run "$DECK" "${ARGS[@]}" time.dt=$dt10 time.force_dt=true time.t_final=$tf \
+    output.every=4 output.checkpoint_every=4 --out blow2 -q --backend mpi --restart "blow/$good"
   # Several ranks with backend cpu: an input error, never every rank running the whole problem.
   expect 2 "runs on one process" -- "${MPIRUN[@]}" -np 2 "$H" run "$DECK" "${ARGS[@]}" --out cpu2 -q --backend cpu
 fi

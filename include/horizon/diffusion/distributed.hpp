@@ -45,6 +45,8 @@ struct DiffusionRun {
   bool fields = true;
   int threads = 0;
   std::string deck_text;  ///< the checkpoint identity (resolved deck without output and backend)
+  double t_final = 0;     ///< the end time (the blow-up bound counts t_final max|source|)
+  std::string dt_advice;  ///< what a blow-up message says about the step size (DiffusionProblem::dt_advice)
   std::vector<std::string> skipped;  ///< deck outputs the MPI engine does not produce (reported, not silent)
 };
 

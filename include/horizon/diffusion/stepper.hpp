@@ -26,6 +26,11 @@ double stability_constant(Integrator i);
 double stiffness_rate(const Grid& g, const Kernel& k, double nu, double nonlinear_factor, ConstraintMethod m,
                       double penalty);
 
+/// The blow-up bound of the output-time solution check is this factor times the largest of 1, max|u0|, the
+/// boundary data and t_final max|source| (docs/reliability.md): far above what the maximum principle allows a stable
+/// run, reached within a few dozen steps by an unstable one (whose error grows geometrically).
+inline constexpr double kBlowupFactor = 1e6;
+
 /// Advances the nodal field u (padded layout, all nodes) by one step dt from t_n = n dt.
 class Stepper {
  public:
