@@ -51,6 +51,20 @@ extern "C" void on_signal(int sig) { g_signal.store(sig); }
 
 std::string fmt_g(double v) { return fmt::format("{:.17g}", v); }
 
+/// The largest number of time steps a run may take (t_final / dt); more is refused as an input error.
+constexpr double kMaxSteps = 1e12;
+
+/// Steps of a run to t_final with step dt, "while t^n < t_max" (App. C), at least 1; refuses a count beyond
+/// kMaxSteps (a dt far too small for t_final) at time.dt before it overflows the integer.
+std::int64_t step_count(const DeckNode& tm, double t_final, double dt) {
+  const double n = std::ceil(t_final / dt - 1e-9);
+  if (!(n <= kMaxSteps))
+    tm.fail_at("dt", fmt::format("t_final / dt = {:.3g} / {:.3g} = {:.3g} steps: more than the {:.0e} a run may take "
+                                 "(increase time.dt or reduce time.t_final)",
+                                 t_final, dt, n, kMaxSteps));
+  return std::max<std::int64_t>(1, std::int64_t(n));
+}
+
 /// FNV-1a 64-bit hash of `s` as 16 hex digits (the checkpoint's deck_hash).
 std::string deck_hash(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
@@ -548,6 +562,13 @@ void DiffusionProblem::read(const DeckNode& root) {
       if (!(dt_ > 0)) tm.fail_at("dt", "expected dt > 0 or auto");
     }
     adv_.dt = dt_;
+    if (integrator_name_ == "rkl2" && !adv_.adaptive) {  // s ~ sqrt(2 rate dt): refuse absurd stage counts at dt
+      const double s = (-1.0 + std::sqrt(9.0 + 8.0 * rate * dt_ / safety)) / 2.0;
+      if (!(s <= double(kMaxRkl2Stages)))
+        tm.fail_at("dt", fmt::format("rkl2 at dt = {:.3g} would need {:.3g} stages per step (more than {}): use a "
+                                     "smaller time.dt, an implicit integrator, or time.rtol for adaptive steps",
+                                     dt_, s, kMaxRkl2Stages));
+    }
     if (tm.has("stages")) {
       if (integrator_name_ != "rkl2") tm.fail_at("stages", "time.stages applies to time.integrator: rkl2 only");
       if (adv_.adaptive) tm.fail_at("stages", "time.stages applies to fixed-step rkl2 (adaptive steps pick s per step)");
@@ -557,10 +578,7 @@ void DiffusionProblem::read(const DeckNode& root) {
         tm.fail_at("stages", fmt::format("time.stages = {} is below the {} stages RKL2 needs for stability at dt = {} "
                                          "(rate dt / safety <= (s^2 + s - 2)/2)", adv_.stages, smin, dt_));
     }
-    if (!steady) {
-      steps_ = std::int64_t(std::ceil(t_final_ / dt_ - 1e-9));
-      if (steps_ < 1) steps_ = 1;
-    }
+    if (!steady) steps_ = step_count(tm, t_final_, dt_);
   } else if (dt_text == "auto") {
     dt_ = safety * dt_limit_;
     tm.set_resolved("dt", YAML::Node(dt_));
@@ -573,10 +591,7 @@ void DiffusionProblem::read(const DeckNode& root) {
                                    dt_, dt_limit_, integrator_ == Integrator::euler ? "forward Euler" : "RK4",
                                    stability_constant(integrator_)));
   }
-  if (!advanced) {
-    steps_ = std::int64_t(std::ceil(t_final_ / dt_ - 1e-9));  // "while t^n < t_max" (App. C)
-    if (steps_ < 1) steps_ = 1;
-  }
+  if (!advanced) steps_ = step_count(tm, t_final_, dt_);
 
   if (root.has("backend")) {  // cpu | mpi | cuda: an input error when not compiled in or not supported there
     backend_ = root.choice("backend", backend_names());

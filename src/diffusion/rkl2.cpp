@@ -15,8 +15,11 @@ namespace horizon::diffusion {
 
 int rkl2_stages(double rate, double dt, double safety) {
   const double X = rate * dt / safety;
-  int s = int(std::ceil((-1.0 + std::sqrt(9.0 + 8.0 * X)) / 2.0 - 1e-12));
-  return std::max(s, 2);
+  const double s = std::ceil((-1.0 + std::sqrt(9.0 + 8.0 * X)) / 2.0 - 1e-12);
+  if (!(s <= double(kMaxRkl2Stages)))
+    throw RuntimeError(fmt::format("RKL2 would need {:.3g} stages per step at dt = {:.3g} (more than {})", s, dt,
+                                   kMaxRkl2Stages));
+  return std::max(int(s), 2);
 }
 
 Rkl2Step::Rkl2Step(EcSystem& sys, double rate, double safety) : sys_(sys), rate_(rate), safety_(safety) {

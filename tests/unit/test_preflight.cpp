@@ -312,3 +312,16 @@ TEST(Preflight, OutputDirInUseIsInputError) {
   in >> pid;
   EXPECT_EQ(pid, long(::getpid()));
 }
+
+// Step and stage counts that would overflow the integers they are stored in are input errors at time.dt (the
+// fuzz regression huge-step-count-float-to-int.yaml found the unchecked conversion).
+TEST(Preflight, StepAndStageCountsAreBounded) {
+  const std::string d = deck_1d();
+  EXPECT_EQ(input_error_of(d), "");
+  const std::string steps = input_error_of(d, {"time.dt=1.2e-67", "time.force_dt=true"});
+  EXPECT_NE(steps.find("time.dt"), std::string::npos) << steps;
+  EXPECT_NE(steps.find("steps: more than the 1e+12"), std::string::npos) << steps;
+  EXPECT_EQ(input_error_of(d, {"time.dt=1e-6", "time.force_dt=true"}), "");  // 5e5 steps: fine
+  const std::string stages = input_error_of(d, {"time.integrator=rkl2", "time.dt=1e12", "time.t_final=1e13"});
+  EXPECT_NE(stages.find("stages per step"), std::string::npos) << stages;
+}

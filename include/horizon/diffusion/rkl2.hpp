@@ -9,8 +9,12 @@
 
 namespace horizon::diffusion {
 
+/// The most RKL2 stages one step may take (a step that needs more is far past any useful step size).
+inline constexpr int kMaxRkl2Stages = 100000;
+
 /// Number of RKL2 stages s >= 2 for a step dt (time) on an operator with spectral radius `rate` (1/time):
-/// the smallest s with rate dt / safety <= (s^2 + s - 2)/2 (RKL2's real stability interval).
+/// the smallest s with rate dt / safety <= (s^2 + s - 2)/2 (RKL2's real stability interval). Throws RuntimeError
+/// when s would exceed kMaxRkl2Stages (decks are refused earlier, at time.dt).
 int rkl2_stages(double rate, double dt, double safety);
 
 /// Local error constant C_s of the s-stage RKL2 step on linear problems: y_1 - u(h) = C_s h^3 u''' + O(h^4);
