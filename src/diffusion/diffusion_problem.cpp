@@ -1162,17 +1162,7 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
   nlohmann::json summary;
   summary["problem"] = "diffusion";
   if (!failure.empty()) {
-    summary["status"] = "failed";
-    summary["exit_code"] = int(kExitRuntime);
-    summary["failed_at_step"] = done;
-    if (!checkpoint_file.empty()) {
-      summary["last_good_checkpoint"] = checkpoint_file;
-      summary["last_good_step"] = checkpoint_step;
-      failure += fmt::format("; the last good checkpoint is {} (step {})", checkpoint_file, checkpoint_step);
-    } else if (checkpoint_every_ > 0) {
-      failure += "; no checkpoint was written before the failure";
-    }
-    summary["reason"] = failure;
+    summarize_failure(summary, failure, done, checkpoint_file, checkpoint_step, checkpoint_every_);
   } else if (sig) {
     checkpoint_file = "checkpoint_interrupted.h5";
     checkpoint(done, checkpoint_file);

@@ -20,6 +20,21 @@ Backend resolve_run_backend(const std::string& deck_value, const std::string& cl
   return b;
 }
 
+void summarize_failure(nlohmann::json& summary, std::string reason, std::int64_t step, const std::string& checkpoint_file,
+                       std::int64_t checkpoint_step, std::int64_t checkpoint_every) {
+  summary["status"] = "failed";
+  summary["exit_code"] = int(kExitRuntime);
+  summary["failed_at_step"] = step;
+  if (!checkpoint_file.empty()) {
+    summary["last_good_checkpoint"] = checkpoint_file;
+    summary["last_good_step"] = checkpoint_step;
+    reason += fmt::format("; the last good checkpoint is {} (step {})", checkpoint_file, checkpoint_step);
+  } else if (checkpoint_every > 0) {
+    reason += "; no checkpoint was written before the failure";
+  }
+  summary["reason"] = reason;
+}
+
 #ifndef HORIZON_WITH_MPI
 nlohmann::json run_mpi(const DiffusionRun&, const OutputDir&, const RunOptions&) {
   throw RuntimeError(backend_unavailable_reason(Backend::mpi));

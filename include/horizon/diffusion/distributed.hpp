@@ -55,6 +55,12 @@ struct DiffusionRun {
 /// not compiled in, and for cpu/cuda in a job of several ranks (each rank would run the whole problem).
 Backend resolve_run_backend(const std::string& deck_value, const std::string& cli_value);
 
+/// The summary of a run stopped by the solution check at `step` (serial and MPI engines alike): status failed,
+/// exit code 1, the step, and the last good checkpoint (`checkpoint_file`, "" when none was written, at
+/// `checkpoint_step`; `checkpoint_every` > 0 when checkpoints were asked for), which the reason names as well.
+void summarize_failure(nlohmann::json& summary, std::string reason, std::int64_t step, const std::string& checkpoint_file,
+                       std::int64_t checkpoint_step, std::int64_t checkpoint_every);
+
 /// Runs the deck on the ranks of MPI_COMM_WORLD (slabs along the slowest axis); the summary is complete on
 /// rank 0. Without HORIZON_WITH_MPI it throws RuntimeError.
 nlohmann::json run_mpi(const DiffusionRun& run, const OutputDir& out, const RunOptions& options);
