@@ -1161,21 +1161,7 @@ nlohmann::json DiffusionProblem::run(const OutputDir& out, const RunOptions& opt
 
   nlohmann::json summary;
   summary["problem"] = "diffusion";
-  if (!failure.empty()) {
-    summarize_failure(summary, failure, done, checkpoint_file, checkpoint_step, checkpoint_every_);
-  } else if (sig) {
-    checkpoint_file = "checkpoint_interrupted.h5";
-    checkpoint(done, checkpoint_file);
-    summary["status"] = "interrupted";
-    summary["exit_code"] = sig == SIGINT ? int(kExitSigint) : int(kExitSigterm);
-  } else {
-    summary["status"] = "completed";
-    write_output(done, t_end);
-    if (checkpoint_every_ > 0 && done % checkpoint_every_ != 0) {
-      checkpoint_file = fmt::format("checkpoint_{:06d}.h5", done);
-      checkpoint(done, checkpoint_file);
-    }
-  }
+  conclude_run(summary, failure, sig, done, t_end, checkpoint_file, checkpoint_step, checkpoint_every_, checkpoint, write_output);
   if (!probe_idx.empty()) out.write("probes.csv", probe_csv.str());
   double mean = 0;
   if (device) {

@@ -575,21 +575,7 @@ nlohmann::json run_mpi(const DiffusionRun& r, const OutputDir& out, const RunOpt
 
   nlohmann::json summary;
   summary["problem"] = "diffusion";
-  if (!failure.empty()) {
-    summarize_failure(summary, failure, done, checkpoint_file, checkpoint_step, r.checkpoint_every);
-  } else if (sig) {
-    checkpoint_file = "checkpoint_interrupted.h5";
-    checkpoint(done, checkpoint_file);
-    summary["status"] = "interrupted";
-    summary["exit_code"] = sig == SIGINT ? int(kExitSigint) : int(kExitSigterm);
-  } else {
-    summary["status"] = "completed";
-    write_output(done, t_end);
-    if (r.checkpoint_every > 0 && done % r.checkpoint_every != 0) {
-      checkpoint_file = fmt::format("checkpoint_{:06d}.h5", done);
-      checkpoint(done, checkpoint_file);
-    }
-  }
+  conclude_run(summary, failure, sig, done, t_end, checkpoint_file, checkpoint_step, r.checkpoint_every, checkpoint, write_output);
   reduce_step(t_end, 0);  // final probe values (and error) on every rank
   const double final_err = red[1];
   if (root && !probe_at.empty()) out.write("probes.csv", probe_csv.str());

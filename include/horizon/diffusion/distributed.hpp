@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,11 +56,17 @@ struct DiffusionRun {
 /// not compiled in, and for cpu/cuda in a job of several ranks (each rank would run the whole problem).
 Backend resolve_run_backend(const std::string& deck_value, const std::string& cli_value);
 
-/// The summary of a run stopped by the solution check at `step` (serial and MPI engines alike): status failed,
-/// exit code 1, the step, and the last good checkpoint (`checkpoint_file`, "" when none was written, at
-/// `checkpoint_step`; `checkpoint_every` > 0 when checkpoints were asked for), which the reason names as well.
-void summarize_failure(nlohmann::json& summary, std::string reason, std::int64_t step, const std::string& checkpoint_file,
-                       std::int64_t checkpoint_step, std::int64_t checkpoint_every);
+/// How a run of the serial or the MPI engine ends, after its time loop stopped at step `done` (time t_end):
+///  failed (`failure` not empty): status failed, exit code 1, the step, and the last good checkpoint
+///    (`checkpoint_file`, "" when none was written, at `checkpoint_step`), which the reason names as well;
+///    nothing more is written;
+///  interrupted (`sig` not 0): `checkpoint_interrupted.h5` is written, status interrupted, exit code 130/143;
+///  completed: the final output, and a final checkpoint when `checkpoint_every` > 0 and step `done` has none.
+/// `checkpoint(step, file)` and `write_output(step, t)` are the engine's own writers; `checkpoint_file` is updated.
+void conclude_run(nlohmann::json& summary, const std::string& failure, int sig, std::int64_t done, double t_end,
+                  std::string& checkpoint_file, std::int64_t checkpoint_step, std::int64_t checkpoint_every,
+                  const std::function<void(std::int64_t, const std::string&)>& checkpoint,
+                  const std::function<void(std::int64_t, double)>& write_output);
 
 /// Runs the deck on the ranks of MPI_COMM_WORLD (slabs along the slowest axis); the summary is complete on
 /// rank 0. Without HORIZON_WITH_MPI it throws RuntimeError.
