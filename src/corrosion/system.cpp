@@ -23,7 +23,7 @@ CorrosionSystem::CorrosionSystem(const CorrosionSpec& spec, std::unique_ptr<engi
   if (omega_count_ == 0) throw RuntimeError("Omega holds no node: refine discretization.cells");
   constraints_ = std::make_unique<engine::Constraints>(g, spec.domain, domain_, spec.boundary, spec.delta, spec.mat.K,
                                                        threads);
-  exchange_ = decomp_->exchange(constraints_->term_index());
+  exchange_ = decomp_->exchange(constraints_->read_nodes());
   conv_ = decomp_->convolution(threads, spec.planner, true);  // plan before any array is filled
   const double scale = global().cell_volume() / double(global().nodes());
   const Kernels k = spec.kernels;

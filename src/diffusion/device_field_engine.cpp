@@ -97,9 +97,10 @@ DevicePlan make_device_plan(DiffusionSystem& sys, bool rk4, bool vp, double dt) 
   p.omega = d.omega;
   p.gamma = c.gamma_nodes();
   p.gap = c.gap_nodes();
-  p.ptr = c.term_ptr();
-  p.idx = c.term_index();
-  p.w = c.term_weight();
+  auto flat = c.flat_maps();
+  p.ptr = std::move(flat.ptr);
+  p.idx = std::move(flat.idx);
+  p.w = std::move(flat.w);
   if (s.nonlinear) {
     p.nonlinear = true;
     p.same = text::same_expression(s.nonlinear->f.text(), s.nonlinear->h.text());

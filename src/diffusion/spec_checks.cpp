@@ -360,8 +360,8 @@ void geometry_memory(const DiffusionSpec& s, MemoryModel& m) {
     time = time || !r.value.independent_of("t");
   }
   const bool d2 = s.grid.dim == 2;
-  m.map_bytes_per_gamma = !m.interpolate ? 40.0 : neumann ? (d2 ? 132.0 : 193.0) : (d2 ? 82.0 : 139.0);
-  if (time) m.map_bytes_per_gamma += m.interpolate ? (d2 ? 47.0 : 80.0) : 48.0;
+  m.map_bytes_per_gamma = !m.interpolate ? 21.0 : neumann ? (d2 ? 36.0 : 37.0) : (d2 ? 31.0 : 35.0);
+  if (time) m.map_bytes_per_gamma += m.interpolate ? (d2 ? 55.0 : 80.0) : 48.0;
 }
 
 }  // namespace

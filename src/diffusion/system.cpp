@@ -24,7 +24,7 @@ DiffusionSystem::DiffusionSystem(const DiffusionSpec& spec, std::unique_ptr<engi
     constraints_ = spec.geometry->take_constraints(g, domain_, spec.delta, spec.nu, threads);
   else
     constraints_ = std::make_unique<Constraints>(g, spec.domain, domain_, spec.boundary, spec.delta, spec.nu, threads);
-  exchange_ = decomp_->exchange(constraints_->term_index());  // the Omega nodes the Gamma maps read (MPI: halo)
+  exchange_ = decomp_->exchange(constraints_->read_nodes());  // the Omega nodes the Gamma maps read (MPI: halo)
   if (spec.source) source_.emplace(*spec.source, g, spec.delta, spec.nu, threads);
   beta_ = discrete_beta(global(), spec.kernel);
 }

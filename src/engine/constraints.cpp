@@ -115,15 +115,18 @@ struct Builder {
 
 Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, BoundarySpec spec, double delta,
                          double nu, int threads)
-    : g_(g), threads_(resolve_threads(threads)), delta_(delta), nu_(nu), spec_(std::move(spec)), gamma_(d.gamma), gap_(d.gap) {
-  ptr_.push_back(0);
+    : g_(g), threads_(resolve_threads(threads)), delta_(delta), nu_(nu), spec_(std::move(spec)), gap_(d.gap) {
+  const std::vector<std::int64_t>& gamma = d.gamma;
+  StencilMaps::Flat flat;
   dptr_.push_back(0);
   if (spec_.volume) {
     volume_.emplace(*spec_.volume, g, delta, nu, threads);
     vol_.assign(std::size_t(g.padded_size()), 0.0);
     time_dep_ = volume_->depends_on_time();
-    for (std::size_t k = 0; k < gamma_.size(); ++k) ptr_.push_back(0);
-    c_.assign(gamma_.size(), 0.0);
+    flat.ptr.assign(gamma.size() + 1, 0);
+    c_.assign(gamma.size(), 0.0);
+    dptr_.clear();
+    finish(gamma, flat);
     return;
   }
   std::vector<int> cut_base, cut_volume;
@@ -216,37 +219,33 @@ Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, B
   };
   // Two passes, so that the flat arrays are allocated at their exact sizes (no push_back doubling).
   std::size_t n_terms = 0, n_data = 0;
-  for (std::int64_t n : gamma_)
+  for (std::int64_t n : gamma)
     build_node(n, [&](const auto& terms, const auto& data) {
       n_terms += terms.size();
       n_data += data.size();
     });
-  ptr_.reserve(gamma_.size() + 1);
-  dptr_.reserve(gamma_.size() + 1);
-  idx_.reserve(n_terms);
-  w_.reserve(n_terms);
+  flat.ptr.reserve(gamma.size() + 1);
+  dptr_.reserve(gamma.size() + 1);
+  flat.idx.reserve(n_terms);
+  flat.w.reserve(n_terms);
   data_.reserve(n_data);
-  for (std::int64_t n : gamma_)
+  for (std::int64_t n : gamma)
     build_node(n, [&](const auto& terms, const auto& data) {
       for (const auto& t : terms) {
-        idx_.push_back(t.node);
-        w_.push_back(t.w);
+        flat.idx.push_back(t.node);
+        flat.w.push_back(t.w);
       }
-      ptr_.push_back(std::int64_t(idx_.size()));
+      flat.ptr.push_back(std::int64_t(flat.idx.size()));
       for (const auto& dt : data) data_.push_back({dt.face, dt.p, dt.coef});
       dptr_.push_back(std::int64_t(data_.size()));
     });
-  c_.assign(gamma_.size(), 0.0);
+  c_.assign(gamma.size(), 0.0);
+  finish(gamma, flat);
   if (!time_dep_) {  // the offsets are constants: evaluate them now and drop the boundary data (~40 B per Gamma node)
     set_time(0.0);
     std::vector<Data>().swap(data_);
     std::vector<std::int64_t>().swap(dptr_);
   }
-}
-
-std::size_t ConstraintMaps::bytes() const {
-  return (gamma.capacity() + ptr.capacity() + idx.capacity() + data_ptr.capacity()) * sizeof(std::int64_t) +
-         (w.capacity() + offsets.capacity()) * sizeof(double) + data.capacity() * sizeof(DataTerm);
 }
 
 Constraints::Constraints(const Grid& g, const Domain& d, ConstraintMaps maps, double delta, double nu, int threads)
@@ -259,15 +258,16 @@ Constraints::Constraints(const Grid& g, const Domain& d, ConstraintMaps maps, do
   for (std::int64_t n : maps.idx)
     if (n < 0 || n >= g.padded_size() || d.kind[std::size_t(n)] != NodeKind::omega)
       throw std::invalid_argument("Constraints: a map term refers to a node outside Omega");
-  gamma_ = std::move(maps.gamma);
-  ptr_ = std::move(maps.ptr);
-  idx_ = std::move(maps.idx);
-  w_ = std::move(maps.w);
   faces_ = std::move(maps.faces);
+  StencilMaps::Flat flat;
+  flat.ptr = std::move(maps.ptr);
+  flat.idx = std::move(maps.idx);
+  flat.w = std::move(maps.w);
   if (maps.data.empty()) {
     if (maps.offsets.size() != ng) throw std::invalid_argument("Constraints: one offset per Gamma node expected");
     c_ = std::move(maps.offsets);
     evaluated_ = true;
+    finish(std::move(maps.gamma), flat);
     return;
   }
   if (maps.data_ptr.size() != ng + 1 || maps.data_ptr.front() != 0 || std::size_t(maps.data_ptr.back()) != maps.data.size())
@@ -280,6 +280,7 @@ Constraints::Constraints(const Grid& g, const Domain& d, ConstraintMaps maps, do
   for (const auto& t : maps.data) data_.push_back({t.face, t.point, t.coef});
   std::vector<ConstraintMaps::DataTerm>().swap(maps.data);
   c_.assign(ng, 0.0);
+  finish(std::move(maps.gamma), flat);
   if (!time_dep_) {
     set_time(0.0);
     std::vector<Data>().swap(data_);
@@ -287,21 +288,50 @@ Constraints::Constraints(const Grid& g, const Domain& d, ConstraintMaps maps, do
   }
 }
 
-std::size_t Constraints::max_terms() const {
-  std::size_t m = 0;
-  for (std::size_t k = 0; k + 1 < ptr_.size(); ++k) m = std::max(m, std::size_t(ptr_[k + 1] - ptr_[k]));
-  return m;
+void Constraints::finish(std::vector<std::int64_t> gamma, const StencilMaps::Flat& flat) {
+  maps_ = StencilMaps(g_, std::move(gamma), flat.ptr, flat.idx, flat.w);
+  const auto& order = maps_.order();
+  const std::size_t ng = order.size();
+  if (c_.size() == ng) {
+    std::vector<double> c(ng);
+    for (std::size_t j = 0; j < ng; ++j) c[j] = c_[order[j]];
+    c_ = std::move(c);
+  }
+  if (dptr_.size() == ng + 1) {
+    std::vector<std::int64_t> ptr;
+    std::vector<Data> data;
+    ptr.reserve(ng + 1);
+    data.reserve(data_.size());
+    ptr.push_back(0);
+    for (std::size_t j = 0; j < ng; ++j) {
+      for (std::int64_t q = dptr_[order[j]]; q < dptr_[order[j] + 1]; ++q) data.push_back(data_[std::size_t(q)]);
+      ptr.push_back(std::int64_t(data.size()));
+    }
+    dptr_ = std::move(ptr);
+    data_ = std::move(data);
+  }
+  maps_.drop_order();
+}
+
+std::size_t Constraints::bytes() const {
+  return maps_.bytes() + 8 * c_.size() + 8 * dptr_.size() + sizeof(Data) * data_.size();
+}
+
+std::size_t Constraints::bytes_of(const Grid& g, const ConstraintMaps& m) {
+  return StencilMaps::encoded_bytes(g, m.gamma, m.ptr, m.idx, m.w) + 8 * m.gamma.size() +
+         (m.data.empty() ? 0 : 8 * m.data_ptr.size() + sizeof(Data) * m.data.size());
 }
 
 void Constraints::set_time(double t) {
   if (evaluated_ && !time_dep_) return;
   evaluated_ = true;
   if (volume_) {
-    volume_->evaluate_at(gamma_, nullptr, t, vol_.data());
-    for (std::size_t k = 0; k < gamma_.size(); ++k) c_[k] = vol_[std::size_t(gamma_[k])];
+    const auto& gamma = maps_.gamma();
+    volume_->evaluate_at(gamma, nullptr, t, vol_.data());
+    for (std::size_t k = 0; k < gamma.size(); ++k) c_[k] = vol_[std::size_t(gamma[k])];
     return;
   }
-  for (std::size_t k = 0; k < gamma_.size(); ++k) {
+  for (std::size_t k = 0; k < c_.size(); ++k) {
     double c = 0;
     for (std::int64_t q = dptr_[k]; q < dptr_[k + 1]; ++q) {
       const Data& dt = data_[std::size_t(q)];
@@ -311,28 +341,6 @@ void Constraints::set_time(double t) {
   }
 }
 
-namespace {
-
-template <class T>
-void apply_maps(const std::vector<std::int64_t>& gamma, const std::vector<std::int64_t>& gap, const std::vector<double>& c,
-                const std::vector<std::int64_t>& ptr, const std::vector<std::int64_t>& idx, const std::vector<double>& w,
-                int threads, T* u, T* also) {
-  const std::int64_t ng = std::int64_t(gamma.size());
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (std::int64_t k = 0; k < ng; ++k) {
-    double v = c[std::size_t(k)];
-    for (std::int64_t q = ptr[std::size_t(k)]; q < ptr[std::size_t(k) + 1]; ++q) v += w[std::size_t(q)] * double(u[idx[std::size_t(q)]]);
-    const std::int64_t n = gamma[std::size_t(k)];
-    u[n] = T(v);
-    if (also) also[n] = T(v);
-  }
-  for (std::int64_t n : gap) {
-    u[n] = T(0);
-    if (also) also[n] = T(0);
-  }
-}
-
-}  // namespace
 
 std::int64_t mirror_reach_planes(const Grid& g, const DomainSpec& ds, const BoundarySpec& bs, double delta) {
   if (bs.volume) return 0;  // u = g on Gamma: no mirror values
@@ -351,8 +359,22 @@ std::int64_t mirror_reach_planes(const Grid& g, const DomainSpec& ds, const Boun
   return std::min<std::int64_t>(planes, g.cells[std::size_t(a)]);
 }
 
-void Constraints::apply(double* u, double* also) const { apply_maps(gamma_, gap_, c_, ptr_, idx_, w_, threads_, u, also); }
+void Constraints::apply(double* u, double* also) const {
+  maps_.apply(c_.data(), u, also, threads_);
+  for (std::int64_t n : gap_) {
+    u[n] = 0.0;
+    if (also) also[n] = 0.0;
+  }
+}
 
-void Constraints::apply(float* u) const { apply_maps<float>(gamma_, gap_, c_, ptr_, idx_, w_, threads_, u, nullptr); }
+void Constraints::apply(float* u) const {
+  maps_.apply<float>(c_.data(), u, nullptr, threads_);
+  for (std::int64_t n : gap_) u[n] = 0.0f;
+}
+
+void Constraints::apply_homogeneous(double* u) const {
+  maps_.apply<double>(nullptr, u, nullptr, threads_);
+  for (std::int64_t n : gap_) u[n] = 0.0;
+}
 
 }  // namespace horizon::engine

@@ -231,7 +231,8 @@ class NodeBuilder {
     }
   }
 
-  // Multilinear stencil of point x: corners with nonzero weight. Fractions within 1e-10 of a node line snap to it.
+  // Multilinear stencil of point x: corners with nonzero weight. Fractions within 1e-10 of a node line snap to it,
+  // the others (MirrorOptions::quantize) to the nearest multiple of 2^-32 (2.3e-10 of a cell).
   struct Corner {
     Index idx;
     double w;
@@ -250,7 +251,7 @@ class NodeBuilder {
         i0 += 1;
       }
       base[a] = std::int64_t(i0);
-      f[a] = fr;
+      f[a] = opt_.quantize ? engine::quantize_fraction(fr) : fr;  // 2^-32 steps: the map compacts (StencilMaps)
     }
     const int corners = 1 << g_.dim;
     for (int c = 0; c < corners; ++c) {
@@ -265,7 +266,8 @@ class NodeBuilder {
     }
   }
 
-  // Tensor-product 3-point Lagrange interpolation around the nearest node (offsets t in [-1/2, 1/2] per axis).
+  // Tensor-product 3-point Lagrange interpolation around the nearest node (offsets t in [-1/2, 1/2] per axis,
+  // multiples of 2^-32).
   void quadratic_stencil(const Vec3& x, std::vector<Corner>& out) const {
     out.clear();
     Index c{0, 0, 0};
@@ -275,10 +277,9 @@ class NodeBuilder {
       const double r = std::nearbyint(q);
       double t = q - r;
       if (std::abs(t) < 1e-10) t = 0;
+      if (opt_.quantize) t = engine::quantize_fraction(t);
       c[a] = std::int64_t(r);
-      w[a][0] = 0.5 * t * (t - 1);
-      w[a][1] = 1 - t * t;
-      w[a][2] = 0.5 * t * (t + 1);
+      engine::lagrange3(t, w[a]);
     }
     const int n = g_.dim == 1 ? 3 : g_.dim == 2 ? 9 : 27;
     for (int k = 0; k < n; ++k) {
@@ -506,8 +507,9 @@ class NodeBuilder {
     if (L2 < 0) return false;
     const double den = L1 * L1 - L2 * L2, f = (L1 * L1 - d * d) / den;
     const double c1 = 1 - f, c2 = f, cq = (L1 - d) - f * (L1 - L2);
+    // s2 after s1, not merged node by node where they overlap: two stencils that StencilMaps keeps compact.
     for (const auto& c : s1) add_term(c.idx, sw * c1 * c.w);
-    for (const auto& c : s2) add_term(c.idx, sw * c2 * c.w);
+    for (const auto& c : s2) terms.push_back({g_.padded_index(c.idx[0], c.idx[1], c.idx[2]), sw * c2 * c.w});
     push_data(region, r.point, r.normal, sw * cq);
     ++stats.fallback_boundary;
     return true;
@@ -773,7 +775,7 @@ ConstraintMaps build_constraint_maps(const Grid& g, const Domain& d, const Shape
   }
   st.terms = m.idx.size();
   st.data_terms = m.data.size();
-  st.bytes = m.bytes();
+  st.bytes = engine::Constraints::bytes_of(g, m);
   if (stats_out) *stats_out = st;
   return m;
 }

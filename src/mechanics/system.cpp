@@ -106,7 +106,10 @@ System::System(const MechanicsSpec& spec, std::unique_ptr<engine::Decomposition>
   }
   if (spec.volume.empty()) build_coupling();
   std::vector<std::int64_t> needed;
-  for (const auto& c : cons_) needed.insert(needed.end(), c->term_index().begin(), c->term_index().end());
+  for (const auto& c : cons_) {
+    const std::vector<std::int64_t> r = c->read_nodes();
+    needed.insert(needed.end(), r.begin(), r.end());
+  }
   for (const Term& t : coupling_) needed.push_back(t.node);
   std::sort(needed.begin(), needed.end());
   needed.erase(std::unique(needed.begin(), needed.end()), needed.end());
@@ -278,18 +281,7 @@ void System::constrain_homogeneous(const Fields& u) {
     for (int c = 0; c < dim(); ++c) u[std::size_t(c)][n] = 0.0;
   for (int c = 0; c < dim(); ++c) {
     if (exchange_) exchange_->exchange(u[std::size_t(c)]);
-    const engine::Constraints& k = *cons_[std::size_t(c)];
-    const auto& gm = k.gamma_nodes();
-    const auto& ptr = k.term_ptr();
-    const auto& id = k.term_index();
-    const auto& w = k.term_weight();
-    double* uc = u[std::size_t(c)];
-    for (std::size_t q = 0; q < gm.size(); ++q) {
-      double v = 0;
-      for (std::int64_t r = ptr[q]; r < ptr[q + 1]; ++r) v += w[std::size_t(r)] * uc[id[std::size_t(r)]];
-      uc[gm[q]] = v;
-    }
-    for (std::int64_t n : k.gap_nodes()) uc[n] = 0.0;
+    cons_[std::size_t(c)]->apply_homogeneous(u[std::size_t(c)]);
   }
   apply_coupling(u);
 }

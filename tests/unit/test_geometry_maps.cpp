@@ -1,4 +1,5 @@
 // The geometry path on today's boxes: classify() equals build_domain and the new maps equal Constraints bit for bit.
+#include <algorithm>
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -123,15 +124,24 @@ void expect_same(const Case& c, bool average_ties = false, bool exact = true) {
   mo.average_ties = average_ties;
   geo::MapStats st;
   Constraints new_c = geo::make_constraints(c.g, new_d, *c.shape, c.regions, c.delta, 1.0, mo, 1, &st);
-  EXPECT_EQ(old_c.gamma_nodes(), new_c.gamma_nodes());
+  auto sorted = [](std::vector<std::int64_t> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  EXPECT_EQ(sorted(old_c.gamma_nodes()), sorted(new_c.gamma_nodes()));
+  if (exact) {
+    EXPECT_EQ(old_c.gamma_nodes(), new_c.gamma_nodes());  // same maps: the same stored order
+  }
   EXPECT_EQ(old_c.depends_on_time(), new_c.depends_on_time());
+  EXPECT_EQ(st.bytes, new_c.bytes());  // the builder's statistics: what the Constraints hold
   for (double t : {0.0, 0.37}) {
     old_c.set_time(t);
     new_c.set_time(t);
     if (exact) {
-      EXPECT_EQ(old_c.term_ptr(), new_c.term_ptr());
-      EXPECT_EQ(old_c.term_index(), new_c.term_index());
-      EXPECT_EQ(old_c.term_weight(), new_c.term_weight());
+      const auto fo = old_c.flat_maps(), fn = new_c.flat_maps();
+      EXPECT_EQ(fo.ptr, fn.ptr);
+      EXPECT_EQ(fo.idx, fn.idx);
+      EXPECT_EQ(fo.w, fn.w);
       EXPECT_EQ(old_c.offsets(), new_c.offsets());
     }
   }

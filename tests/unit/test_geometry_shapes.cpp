@@ -202,11 +202,18 @@ TEST(GeometryShapes, BadGeometryIsAnInputError) {
 TEST(GeometryShapes, LinearFieldsAreExactOnCurvedBoundaries) {
   const std::string u = "0.3 + 0.7*x - 0.4*y + 0.2*z";
   const std::string q = "0.7*nx - 0.4*ny + 0.2*nz";
+  // Exact fractions: the maps reproduce the linear field to round-off. Fractions in 2^-32 steps (the default, so
+  // that the maps compact): each mirror point moves by at most 2^-33 h_a per axis, an error of at most
+  // A 2^-33 sum_a h_a |du/dx_a| with A = 1 for a plain mirror; A < 16 bounds the third-order Neumann rule near the
+  // boundary (|c1| + |c2| = 1 + 2 |f| with |f| <= (L1 - d) / h <= 4 sqrt(3), fictitious.cpp).
   auto check = [&](const Grid& g, const geo::Shape& s, double delta, std::vector<geo::BoundaryRegion> regs) {
     Domain d = geo::classify(g, s, delta, 1);
-    for (auto m : {Mirror::interpolate}) {
+    double grad_h = 0;
+    const double grad[3] = {0.7, 0.4, 0.2};
+    for (int a = 0; a < g.dim; ++a) grad_h += g.spacing[std::size_t(a)] * grad[a];
+    for (bool quantize : {false, true}) {
       geo::MirrorOptions mo;
-      mo.mirror = m;
+      mo.quantize = quantize;
       Constraints c = geo::make_constraints(g, d, s, regs, delta, 1.0, mo, 1);
       std::vector<double> f(std::size_t(g.padded_size()), 0.0), ex(f.size(), 0.0);
       NodeFunction(Expression(u, node_variables()), g, delta, 1, 1).evaluate(nullptr, 0, ex.data());
@@ -215,7 +222,9 @@ TEST(GeometryShapes, LinearFieldsAreExactOnCurvedBoundaries) {
       c.apply(f.data());
       double e = 0;
       for (auto n : d.gamma) e = std::max(e, std::abs(f[std::size_t(n)] - ex[std::size_t(n)]));
-      EXPECT_LT(e, 1e-12) << s.name();
+      const double bound = quantize ? 16.0 * std::ldexp(grad_h, -33) + 1e-13 : 1e-12;
+      EXPECT_LT(e, bound) << s.name() << (quantize ? " (2^-32 fractions)" : " (exact fractions)");
+      if (quantize) std::printf("%s: max error %.3g = %.2f x 2^-33 sum h |grad u|\n", s.name().c_str(), e, e / std::ldexp(grad_h, -33));
     }
   };
   auto dir = [&](const std::string& on) {

@@ -9,6 +9,7 @@
 #include "horizon/engine/domain.hpp"
 #include "horizon/core/grid.hpp"
 #include "horizon/engine/node_function.hpp"
+#include "horizon/engine/stencil_maps.hpp"
 
 namespace horizon::engine {
 
@@ -61,8 +62,6 @@ struct ConstraintMaps {
   std::vector<std::int64_t> data_ptr;
   std::vector<DataTerm> data;
   std::vector<Face> faces;
-  /// Bytes held by the arrays (capacity), the Face expressions not counted.
-  std::size_t bytes() const;
 };
 
 /// Precomputed affine maps u_Gamma = c(t) + sum_j w_j u_j (u_j Omega nodes), O(|Gamma|) to apply.
@@ -71,6 +70,8 @@ struct ConstraintMaps {
 /// interpolation along the normal between the two bracketing nodes; when the mirror point lies between the
 /// face and the first interior node the face value enters the interpolation (u_b for Dirichlet; for Neumann
 /// u(x_b) = u(x_k0) + q_b s0, s0 the distance from that node to the face), which keeps second order.
+/// The linear parts are held as StencilMaps (tensor stencils compacted, bit for bit the flat maps' values); the
+/// Gamma nodes are stored in StencilMaps' grouped order, which gamma_nodes() and offsets() follow.
 class Constraints {
  public:
   Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, BoundarySpec spec, double delta, double nu,
@@ -86,18 +87,27 @@ class Constraints {
   void apply(double* u, double* also = nullptr) const;
   /// The same on a single-precision state (the float FFT steppers): values computed in double, stored rounded.
   void apply(float* u) const;
-  std::size_t gamma_size() const { return gamma_.size(); }
+  /// The linear part only (offsets taken as 0, Lambda = 0): the maps of a homogeneous problem (mechanics'
+  /// search directions).
+  void apply_homogeneous(double* u) const;
+  std::size_t gamma_size() const { return maps_.gamma().size(); }
   /// Largest number of Omega nodes one Gamma value depends on.
-  std::size_t max_terms() const;
-  /// The maps as flat arrays (device backends upload them once): Gamma node gamma_nodes()[k] takes
-  /// offsets()[k] + sum over q in [term_ptr()[k], term_ptr()[k+1]) of term_weight()[q] u[term_index()[q]];
-  /// gap_nodes() take 0. offsets() holds the data of the last set_time.
-  const std::vector<std::int64_t>& gamma_nodes() const { return gamma_; }
+  std::size_t max_terms() const { return maps_.max_terms(); }
+  /// Gamma node gamma_nodes()[k] takes offsets()[k] + the terms of node k of flat_maps() (device backends upload
+  /// them once); gap_nodes() take 0. offsets() holds the data of the last set_time.
+  const std::vector<std::int64_t>& gamma_nodes() const { return maps_.gamma(); }
   const std::vector<std::int64_t>& gap_nodes() const { return gap_; }
-  const std::vector<std::int64_t>& term_ptr() const { return ptr_; }
-  const std::vector<std::int64_t>& term_index() const { return idx_; }
-  const std::vector<double>& term_weight() const { return w_; }
+  StencilMaps::Flat flat_maps() const { return maps_.flat(); }
+  /// The Omega nodes the maps read, sorted and unique (halo exchange).
+  std::vector<std::int64_t> read_nodes() const { return maps_.read_nodes(); }
+  const StencilMaps& maps() const { return maps_; }
   const std::vector<double>& offsets() const { return c_; }
+  /// Bytes of the maps held: the StencilMaps, the offsets (8 B per Gamma node) and the boundary data kept for
+  /// set_time when values depend on t (8 B per Gamma node + 40 B per data term); the Face expressions and the
+  /// volume constraint's scratch field not counted.
+  std::size_t bytes() const;
+  /// bytes() of Constraints(g, d, maps, ...) from the maps alone (the builder's statistics).
+  static std::size_t bytes_of(const Grid& g, const ConstraintMaps& maps);
   /// Do the boundary data depend on t (set_time re-evaluates them every call)?
   bool depends_on_time() const { return time_dep_; }
 
@@ -107,9 +117,8 @@ class Constraints {
   double delta_, nu_;
   BoundarySpec spec_;
   std::vector<Face> faces_;  // outer then cutout faces; the ids of data terms
-  std::vector<std::int64_t> gamma_, gap_;
-  std::vector<std::int64_t> ptr_, idx_;
-  std::vector<double> w_;
+  std::vector<std::int64_t> gap_;
+  StencilMaps maps_;
   struct Data {
     int face;
     std::array<double, 3> p;
@@ -121,6 +130,8 @@ class Constraints {
   std::optional<NodeFunction> volume_;
   std::vector<double> vol_;  // padded scratch for the volume constraint
   bool time_dep_ = false, evaluated_ = false;
+  // Encodes the flat maps of gamma into maps_ and puts c_ and the boundary data into its node order.
+  void finish(std::vector<std::int64_t> gamma, const StencilMaps::Flat& flat);
 };
 
 }  // namespace horizon::engine

@@ -38,8 +38,15 @@ struct MirrorOptions {
   /// along the inward normal with slope -q at x_b through two quadratically interpolated points deeper in
   /// (see build_constraint_maps); else the bilinear rules. Why: the bilinear mirror's O(h^2) error enters a
   /// Neumann condition as an O(h^2/delta) flux error, first order in delta at fixed m (measured, docs/geometry.md).
-  /// Costs more terms per Neumann Gamma node (2D ~130 B, 3D ~180 B per node instead of ~85 / ~135).
+  /// Costs more terms per Neumann Gamma node (9 / 27, two stencils near the boundary), which engine::StencilMaps
+  /// holds compact: 31-35 B per Gamma node as for the bilinear mirror (flat: ~130 / ~180 B instead of ~85 / ~135).
   bool neumann_quadratic = true;
+  /// Interpolation fractions rounded to multiples of 2^-32 (engine::quantize_fraction), so that the stencils
+  /// compact (engine::StencilMaps: ~30 B per Gamma node instead of ~80 / ~140 in 2D / 3D). It moves a mirror
+  /// point by at most 2^-33 h_a per axis: a linear field is then reproduced on Gamma to
+  /// 2^-33 A sum_a h_a |du/dx_a| (A the sum of |weights| of the mirror values, 1 for a plain mirror) instead of to
+  /// round-off. false: exact fractions, flat maps.
+  bool quantize = true;
 };
 
 /// What the builder did (for docs, tests and summaries).
@@ -54,7 +61,7 @@ struct MapStats {
   std::size_t fallback_boundary = 0;  ///< mirror stencils that left Omega: the boundary value entered
   std::size_t fallback_fit = 0;       ///< ... and no stencil in Omega along the normal: least-squares linear fit
   std::size_t fallback_nearest = 0;   ///< ... and the fit was singular: nearest Omega node
-  std::size_t bytes = 0;              ///< ConstraintMaps::bytes()
+  std::size_t bytes = 0;              ///< engine::Constraints::bytes_of: what the Constraints built from them hold
   std::vector<std::size_t> region_nodes;  ///< Gamma nodes each region covers
   double bytes_per_gamma() const { return gamma ? double(bytes) / double(gamma) : 0.0; }
 };
