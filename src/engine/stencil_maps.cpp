@@ -61,22 +61,22 @@ double quantize_fraction(double f) { return std::nearbyint(f * kScale) * kInv; }
 
 struct StencilMaps::Stencil {
   std::int64_t base = 0;
-  double sigma = 1;
-  bool scaled = false, neg = false;
+  double sigma = 1;  // +-1 for unit stencils: sigma * w is then exactly the builders' +-w
   Axis ax[3];
 };
 
 namespace {
 
+// The sigma of a unit stencil or point: the sign bit of its code.
+double unit_sigma(std::int32_t code) { return (code & 1) ? -1.0 : 1.0; }
+
 // The stencil of a record for node gam (strides of the padded grid, dim axes).
 template <class S>
 S make_stencil(int dim, const std::int64_t* stride, std::int64_t gam, std::int32_t code, const std::uint32_t* frac,
-               double sigma, bool scaled) {
+               double sigma) {
   S s;
   const bool quad = (code & 2) != 0;
   s.base = gam + (code >> 2);
-  s.neg = (code & 1) != 0;
-  s.scaled = scaled;
   s.sigma = sigma;
   for (int a = 0; a < dim; ++a) s.ax[a] = quad ? quadratic_axis(frac[a], stride[a]) : linear_axis(frac[a], stride[a]);
   return s;
@@ -93,8 +93,7 @@ void stencil_terms(int dim, const S& s, F&& f) {
         w *= s.ax[0].W[i0];
         if (dim > 1) w *= s.ax[1].W[i1];
         if (dim > 2) w *= s.ax[2].W[i2];
-        const double term = s.scaled ? s.sigma * w : (s.neg ? -w : w);
-        f(s.base + s.ax[0].off[i0] + s.ax[1].off[i1] + s.ax[2].off[i2], term);
+        f(s.base + s.ax[0].off[i0] + s.ax[1].off[i1] + s.ax[2].off[i2], s.sigma * w);
       }
 }
 
@@ -154,7 +153,7 @@ bool encode(int dim, const std::int64_t* stride, std::int64_t gam, const std::in
       if (rel <= -kMaxRel || rel >= kMaxRel) return false;
       std::int32_t code = std::int32_t(rel * 4 + (quad ? 2 : 0));
       // Sigma from the first term, then its neighbours in case the division rounded.
-      S probe = make_stencil<S>(dim, stride, gam, code, fb, 1.0, true);
+      S probe = make_stencil<S>(dim, stride, gam, code, fb, 1.0);
       double w0 = 0;
       bool idx_ok = true;
       std::int64_t q = 0;
@@ -167,8 +166,8 @@ bool encode(int dim, const std::int64_t* stride, std::int64_t gam, const std::in
       const double c0 = w[0] / w0;
       const double inf = std::numeric_limits<double>::infinity();
       for (double sigma : {c0, std::nextafter(c0, inf), std::nextafter(c0, -inf)}) {
-        const bool unit_sigma = sigma == 1.0 || sigma == -1.0;
-        S s = make_stencil<S>(dim, stride, gam, code | (sigma == -1.0 ? 1 : 0), fb, sigma, !unit_sigma);
+        const bool is_unit = sigma == 1.0 || sigma == -1.0;
+        S s = make_stencil<S>(dim, stride, gam, code, fb, sigma);
         bool same = true;
         q = 0;
         stencil_terms(dim, s, [&](std::int64_t, double t) {
@@ -179,7 +178,7 @@ bool encode(int dim, const std::int64_t* stride, std::int64_t gam, const std::in
         rec.code = code | (sigma == -1.0 ? 1 : 0);
         for (int a = 0; a < 3; ++a) rec.frac[a] = fb[a];
         rec.sigma = sigma;
-        is_scaled = !unit_sigma;
+        is_scaled = !is_unit;
         return true;
       }
     }
@@ -322,9 +321,9 @@ std::size_t StencilMaps::encoded_bytes(const Grid& g, const std::vector<std::int
 
 StencilMaps::Stencil StencilMaps::stencil(std::size_t r) const {
   const std::size_t np = counts_.point, nu = np + counts_.unit;
-  const bool sc = r >= nu;
   return make_stencil<Stencil>(dim_, stride_, gamma_[r], code_[r],
-                               r < np ? kZero : frac_.data() + (r - np) * std::size_t(dim_), sc ? sigma_[r - nu] : 1.0, sc);
+                               r < np ? kZero : frac_.data() + (r - np) * std::size_t(dim_),
+                               r >= nu ? sigma_[r - nu] : unit_sigma(code_[r]));
 }
 
 template <class F>
@@ -336,7 +335,7 @@ void StencilMaps::for_each_term(std::size_t k, F&& f) const {
   } else if (k < np) {
     for (std::size_t i = 2 * (k - nst); i < 2 * (k - nst) + 2; ++i)
       stencil_terms(dim_, make_stencil<Stencil>(dim_, stride_, gamma_[k], pcode_[i], pfrac_.data() + i * std::size_t(dim_),
-                                                psigma_[i], true), f);
+                                                psigma_[i]), f);
   } else if (k >= g0) {
     const std::size_t j = k - g0;
     for (std::int64_t q = gptr_[j]; q < gptr_[j + 1]; ++q) f(gidx_[std::size_t(q)], gw_[std::size_t(q)]);
@@ -382,7 +381,7 @@ template <int D, class S, class T>
       return v;
     }
   }
-  const S st = make_stencil<S>(D, stride, gam, code, frac, sigma, true);
+  const S st = make_stencil<S>(D, stride, gam, code, frac, sigma);
   stencil_terms(D, st, [&](std::int64_t i, double w) { v += w * double(u[i]); });
   return v;
 }
@@ -406,7 +405,7 @@ void StencilMaps::apply_dim(const double* c, T* u, T* also, int threads) const {
     for (std::int64_t k = 0; k < n0; ++k) {  // one node, weight +-1
       const std::int32_t code = code_[std::size_t(k)];
       const double v = c ? c[k] : 0.0;
-      store(k, v + ((code & 1) ? -1.0 : 1.0) * double(u[gamma_[std::size_t(k)] + (code >> 2)]));
+      store(k, v + unit_sigma(code) * double(u[gamma_[std::size_t(k)] + (code >> 2)]));
     }
 #pragma omp for schedule(static) nowait
     for (std::int64_t k = n0; k < nst; ++k) {
@@ -425,7 +424,7 @@ void StencilMaps::apply_dim(const double* c, T* u, T* also, int threads) const {
           }
       }
       const std::int32_t code = code_[std::size_t(k)];
-      const double sigma = k >= nu ? sigma_[std::size_t(k - nu)] : (code & 1) ? -1.0 : 1.0;
+      const double sigma = k >= nu ? sigma_[std::size_t(k - nu)] : unit_sigma(code);
       store(k, stencil_sum<D, Stencil>(stride_, gamma_[std::size_t(k)], code, frac_.data() + r * D, sigma, u,
                                        c ? c[k] : 0.0));
     }
