@@ -314,6 +314,7 @@ nlohmann::json Model::summary(double t) {
   j["nodes"] = {{"omega", counts[0]}, {"gamma", counts[1]}, {"gap", counts[2]}, {"pinned", counts[3]}};
   j["integrator"] = s.time.integrator;
   j["threads"] = threads_;
+  j["precision"] = engine::precision_name(s.precision);
   j["backend"] = engine::backend_name(s.backend);
   nlohmann::json dec = sys_->decomposition().describe();
   for (auto it = dec.begin(); it != dec.end(); ++it) j[it.key()] = it.value();

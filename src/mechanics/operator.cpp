@@ -46,9 +46,7 @@ void sample(const Grid& global, const Grid& part, double* out, F&& k) {
   }
 }
 
-}  // namespace
-
-int Operator::idx(int i, int j) const {
+int sym_index(int dim_, int i, int j) {
   if (i > j) std::swap(i, j);
   // (0,0) (0,1) (0,2) (1,1) (1,2) (2,2) for d = 3; (0,0) (0,1) (1,1) for d = 2.
   int k = 0;
@@ -56,9 +54,102 @@ int Operator::idx(int i, int j) const {
   return k + (j - i);
 }
 
-Operator::Operator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads)
+}  // namespace
+
+// The operator in the precision T of its FFT path (double, or float with double symbols rounded once and double
+// accumulation in every pointwise pass); the state (u, f, W, lambda) is double either way.
+class Operator::Impl {
+ public:
+  virtual ~Impl() = default;
+  virtual void set_mask(const double* lambda) = 0;
+  virtual void force_and_energy(const ConstFields& u, const Fields& f, double* W) = 0;
+  virtual void precondition(const ConstFields& r, const Fields& z) = 0;
+  virtual double max_frequency(double rho) = 0;
+  virtual void bond_count(const double* lambda, double* out) = 0;
+  const double* lambda_ = nullptr;
+  std::vector<std::vector<double>> csym_;  // d(d+1)/2 real symbols of C_ij, scaled by 1/N (double)
+  double beta_ = 0, kappa0_ = 0, fft_seconds_ = 0;
+  std::int64_t forward_ = 0, backward_ = 0;
+};
+
+namespace {
+
+template <class T>
+class FftOperator final : public Operator::Impl {
+ public:
+  FftOperator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads);
+  void set_mask(const double* lambda) override;
+  void force_and_energy(const ConstFields& u, const Fields& f, double* W) override;
+  void precondition(const ConstFields& r, const Fields& z) override;
+  double max_frequency(double rho) override;
+  void bond_count(const double* lambda, double* out) override;
+
+ private:
+  using Buffer = engine::BasicAlignedBuffer<T>;
+  // The stages of force_and_energy: S_j = FFT(lambda u_j); theta and FFT(lambda theta) (state-based); T_i = the
+  // C-weighted sums (+ the theta term when fused); P = sum_ij C_ij * (lambda u_i u_j) for W; f (and W) pointwise; the
+  // alpha lambda A_i * (lambda theta) term added to f when W was wanted.
+  void lambda_u_spectra(const ConstFields& u);
+  T* dilatation(const ConstFields& u);
+  void combine(const T* Th, bool fuse_theta);
+  T* energy_products(const ConstFields& u);
+  void pointwise(const ConstFields& u, const Fields& f, double* W, const T* P);
+  void add_theta_force(const Fields& f, const T* Th);
+  void forward(const T* in, T* spec);
+  void backward(T* spec, T* out);
+  void kernel_symbols();
+  int idx(int i, int j) const;
+  // The symbols in the FFT path's precision (for T = double: the double symbols themselves).
+  const T* C(int p) const;
+  const T* A(int i) const;
+  // body(b, e) on the index range [b, e) of every live row (in parallel); the `zero` arrays (T and double) set to 0 on
+  // the dead rows, where every product with lambda vanishes.
+  template <class Body>
+  void rows_pass(Body&& body, std::array<T*, 3> zero, std::array<double*, 4> zero_d = {}) const;
+
+  const MechanicsSpec& spec_;
+  const engine::Decomposition& decomp_;
+  int dim_, threads_;
+  std::unique_ptr<engine::BasicConvolution<T>> conv_;
+  Grid owned_;
+  std::int64_t off_ = 0, np_ = 0, ns_ = 0;
+  std::vector<std::vector<double>> asym_;  // d imaginary symbols of A_i (state-based), scaled by 1/N
+  std::vector<double> osym_;               // horizon indicator symbol (damage counts), scaled by 1/N
+  std::vector<std::vector<T>> csym_t_, asym_t_;  // float copies (T = float only)
+  std::vector<Buffer> S_, T_;              // spectra: d inputs, d outputs (+1 scratch)
+  std::vector<Buffer> B_;                  // d(d+1)/2 fields C_ij * lambda
+  std::vector<Buffer> a_;                  // d fields A_i * lambda (state-based)
+  Buffer theta_;
+  std::vector<std::int64_t> live_rows_, dead_rows_;  // owned rows (j + ny l) with / without a node of lambda != 0
+  std::vector<double> c0_;                 // the k = 0 symbols of C_ij (scaled)
+};
+
+}  // namespace
+
+template <class T>
+int FftOperator<T>::idx(int i, int j) const { return sym_index(dim_, i, j); }
+
+template <class T>
+const T* FftOperator<T>::C(int p) const {
+  if constexpr (std::is_same_v<T, double>) return csym_[std::size_t(p)].data();
+  else return csym_t_[std::size_t(p)].data();
+}
+
+template <class T>
+const T* FftOperator<T>::A(int i) const {
+  if constexpr (std::is_same_v<T, double>) return asym_[std::size_t(i)].data();
+  else return asym_t_[std::size_t(i)].data();
+}
+
+template <class T>
+FftOperator<T>::FftOperator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads)
     : spec_(spec), decomp_(decomposition), dim_(spec.dim()), threads_(threads) {
-  conv_ = decomp_.convolution(threads, spec.planner, false);
+  if constexpr (std::is_same_v<T, double>) {
+    conv_ = decomp_.convolution(threads, spec.planner, false);
+  } else {
+    if (decomp_.name() != "serial") throw RuntimeError("precision: float runs on the cpu backend only");
+    conv_ = engine::make_serial_convolution<float>(decomp_.owned(), threads, spec.planner);
+  }
   owned_ = decomp_.owned();
   off_ = decomp_.offset();
   np_ = owned_.padded_size();
@@ -70,22 +161,29 @@ Operator::Operator(const MechanicsSpec& spec, const engine::Decomposition& decom
   for (int p = 0; p < dim_ * (dim_ + 1) / 2; ++p) B_.emplace_back(np_);
   if (spec.state_based()) {
     for (int i = 0; i < dim_; ++i) a_.emplace_back(np_);
-    theta_ = engine::AlignedBuffer(np_);
+    theta_ = Buffer(np_);
   }
   kernel_symbols();
 }
 
-Operator::~Operator() = default;
-
-void Operator::kernel_symbols() {
+template <class T>
+void FftOperator<T>::kernel_symbols() {
   const Grid& G = decomp_.global();
+  // Symbols are computed in double (for float: by a double plan made for this, then rounded once).
+  std::unique_ptr<engine::Convolution> dconv;
+  if constexpr (!std::is_same_v<T, double>)
+    dconv = engine::make_serial_convolution<double>(G, threads_, engine::Planner::estimate, true);
+  engine::Convolution& cv = [&]() -> engine::Convolution& {
+    if constexpr (std::is_same_v<T, double>) return *conv_;
+    else return *dconv;
+  }();
   const double dv = G.cell_volume(), scale = dv / double(G.nodes());
   const double c = spec_.k.c;
   const int d = dim_;
   csym_.assign(std::size_t(d * (d + 1) / 2), {});
   for (int i = 0; i < d; ++i)
     for (int j = i; j < d; ++j) {
-      auto s = conv_->transform_real([&](double* b) {
+      auto s = cv.transform_real([&](double* b) {
         sample(G, owned_, b, [&](const std::array<double, 3>& x) {
           double r2 = 0;
           for (int a = 0; a < d; ++a) r2 += x[std::size_t(a)] * x[std::size_t(a)];
@@ -99,7 +197,7 @@ void Operator::kernel_symbols() {
   if (spec_.state_based()) {
     asym_.assign(std::size_t(d), {});
     for (int i = 0; i < d; ++i) {
-      auto s = conv_->transform_imag([&](double* b) {
+      auto s = cv.transform_imag([&](double* b) {
         sample(G, owned_, b, [&](const std::array<double, 3>& x) {
           double r2 = 0;
           for (int a = 0; a < d; ++a) r2 += x[std::size_t(a)] * x[std::size_t(a)];
@@ -111,7 +209,7 @@ void Operator::kernel_symbols() {
       asym_[std::size_t(i)] = std::move(s);
     }
   }
-  osym_ = conv_->transform_real([&](double* b) {
+  osym_ = cv.transform_real([&](double* b) {
     sample(G, owned_, b, [&](const std::array<double, 3>& x) {
       double r2 = 0;
       for (int a = 0; a < d; ++a) r2 += x[std::size_t(a)] * x[std::size_t(a)];
@@ -123,34 +221,49 @@ void Operator::kernel_symbols() {
   double b0 = 0;
   if (decomp_.reduction().root() && !csym_[0].empty()) b0 = csym_[0][0] * double(G.nodes());
   beta_ = decomp_.reduction().sum(b0);
+  if constexpr (!std::is_same_v<T, double>) {
+    for (const auto& v : csym_) csym_t_.emplace_back(v.begin(), v.end());
+    for (const auto& v : asym_) asym_t_.emplace_back(v.begin(), v.end());
+  }
 }
 
-const std::vector<double>& Operator::symbol(int i, int j) const { return csym_[std::size_t(idx(i, j))]; }
-
-void Operator::forward(const double* in, double* spec) {
+template <class T>
+void FftOperator<T>::forward(const T* in, T* spec) {
   const auto t0 = std::chrono::steady_clock::now();
   conv_->forward(in, spec);
   fft_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ++forward_;
 }
 
-void Operator::backward(double* spec, double* out) {
+template <class T>
+void FftOperator<T>::backward(T* spec, T* out) {
   const auto t0 = std::chrono::steady_clock::now();
   conv_->backward(spec, out);
   fft_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ++backward_;
 }
 
-void Operator::set_mask(const double* lambda) {
+template <class T>
+void FftOperator<T>::set_mask(const double* lambda) {
   lambda_ = lambda;
+  // Rows of the owned box with a bonded node (live) and without (dead: every product with lambda is 0 there).
+  live_rows_.clear();
+  dead_rows_.clear();
+  {
+    const std::int64_t nx = owned_.cells[0], px = owned_.padded_x(), rows = owned_.cells[1] * owned_.cells[2];
+    for (std::int64_t r = 0; r < rows; ++r) {
+      const double* l = lambda + off_ + r * px;
+      (std::any_of(l, l + nx, [](double v) { return v != 0.0; }) ? live_rows_ : dead_rows_).push_back(r);
+    }
+  }
   const std::int64_t ns = ns_;
-  double* L = S_[0].data();
-  std::copy(lambda + off_, lambda + off_ + np_, L);
+  T* L = S_[0].data();
+  std::transform(lambda + off_, lambda + off_ + np_, L, [](double v) { return T(v); });
   forward(L, L);
-  double* t = T_[0].data();
+  T* t = T_[0].data();
   for (int i = 0; i < dim_; ++i)
     for (int j = i; j < dim_; ++j) {
-      const double* m = csym_[std::size_t(idx(i, j))].data();
+      const T* m = C(idx(i, j));
 #pragma omp parallel for num_threads(threads_) schedule(static)
       for (std::int64_t k = 0; k < ns; ++k) {
         t[2 * k] = m[k] * L[2 * k];
@@ -161,7 +274,7 @@ void Operator::set_mask(const double* lambda) {
     }
   if (spec_.state_based())
     for (int i = 0; i < dim_; ++i) {
-      const double* s = asym_[std::size_t(i)].data();
+      const T* s = A(i);
 #pragma omp parallel for num_threads(threads_) schedule(static)
       for (std::int64_t k = 0; k < ns; ++k) {  // correlation with an odd kernel: multiplier -i s
         t[2 * k] = s[k] * L[2 * k + 1];
@@ -172,188 +285,264 @@ void Operator::set_mask(const double* lambda) {
     }
 }
 
-void Operator::force(const ConstFields& u, const Fields& f) { force_and_energy(u, f, nullptr); }
-
-void Operator::force_and_energy(const ConstFields& u, const Fields& f, double* W) {
-  if (!lambda_) throw std::logic_error("Operator::force before set_mask");
-  const int d = dim_;
-  const std::int64_t ns = ns_, off = off_;
-  const std::int64_t nx = owned_.cells[0], px = owned_.padded_x(), rows = owned_.cells[1] * owned_.cells[2];
-  const double* lam = lambda_ + off;
-  const bool sb = spec_.state_based();
-  const double alpha = spec_.k.alpha;
-  // lambda u_j for every j in one pass, then the forward transforms.
+template <class T>
+template <class Body>
+void FftOperator<T>::rows_pass(Body&& body, std::array<T*, 3> zero, std::array<double*, 4> zero_d) const {
+  const std::int64_t nx = owned_.cells[0], px = owned_.padded_x();
+  const std::int64_t nl = std::int64_t(live_rows_.size()), nd = std::int64_t(dead_rows_.size());
+#pragma omp parallel num_threads(threads_)
   {
-    double* Sp[3] = {S_[0].data(), d > 1 ? S_[1].data() : nullptr, d > 2 ? S_[2].data() : nullptr};
-    const double* up[3] = {u[0] + off, d > 1 ? u[1] + off : nullptr, d > 2 ? u[2] + off : nullptr};
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t r = 0; r < rows; ++r)
-      for (int j = 0; j < d; ++j) {
-        double* sj = Sp[j];
-        const double* uj = up[j];
-        for (std::int64_t i = r * px; i < r * px + nx; ++i) sj[i] = lam[i] * uj[i];
-      }
-    for (int j = 0; j < d; ++j) forward(Sp[j], Sp[j]);
-  }
-  double* Th = nullptr;  // lambda theta spectrum
-  if (sb) {
-    // theta = (d/m) lambda [sum_j A_j * (lambda u_j) - sum_j a_j u_j]
-    double* t = T_[0].data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t k = 0; k < ns; ++k) {
-      double re = 0, im = 0;
-      for (int j = 0; j < d; ++j) {
-        const double s = asym_[std::size_t(j)][std::size_t(k)];
-        const double* S = S_[std::size_t(j)].data();
-        re += s * S[2 * k + 1];
-        im -= s * S[2 * k];
-      }
-      t[2 * k] = re;
-      t[2 * k + 1] = im;
+#pragma omp for schedule(static) nowait
+    for (std::int64_t k = 0; k < nl; ++k) {
+      const std::int64_t b = live_rows_[std::size_t(k)] * px;
+      body(b, b + nx);
     }
-    backward(t, t);
-    Th = S_[std::size_t(d)].data();
-    double* th = theta_.data();
-    const double c = double(d) / spec_.k.m;
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t r = 0; r < rows; ++r)
-      for (std::int64_t i = r * px; i < r * px + nx; ++i) {
-        double v = t[i];
-        for (int j = 0; j < d; ++j) v -= a_[std::size_t(j)][i] * u[std::size_t(j)][off + i];
-        th[i] = c * lam[i] * v;
-        Th[i] = lam[i] * th[i];
-      }
-    forward(Th, Th);
-  }
-  // T_i = sum_j C_ij S_j (+ alpha A_i * (lambda theta) unless W is wanted, then added after), all i in one pass over
-  // the spectrum, then the backward transforms.
-  const bool fuse_theta = sb && !W;
-  {
-    const double* Sp[3] = {S_[0].data(), d > 1 ? S_[1].data() : nullptr, d > 2 ? S_[2].data() : nullptr};
-    double* Tp[3] = {T_[0].data(), d > 1 ? T_[1].data() : nullptr, d > 2 ? T_[2].data() : nullptr};
-    const double* C[3][3] = {};
-    for (int i = 0; i < d; ++i)
-      for (int j = 0; j < d; ++j) C[i][j] = csym_[std::size_t(idx(i, j))].data();
-    const double* As[3] = {};
-    if (sb)
-      for (int i = 0; i < d; ++i) As[i] = asym_[std::size_t(i)].data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t k = 0; k < ns; ++k) {
-      double sr[3], si[3];
-      for (int j = 0; j < d; ++j) {
-        sr[j] = Sp[j][2 * k];
-        si[j] = Sp[j][2 * k + 1];
-      }
-      for (int i = 0; i < d; ++i) {
-        double re = 0, im = 0;
-        for (int j = 0; j < d; ++j) {
-          const double m = C[i][j][k];
-          re += m * sr[j];
-          im += m * si[j];
-        }
-        if (fuse_theta) {
-          const double a = alpha * As[i][k];
-          re += a * Th[2 * k + 1];
-          im -= a * Th[2 * k];
-        }
-        Tp[i][2 * k] = re;
-        Tp[i][2 * k + 1] = im;
-      }
-    }
-    for (int i = 0; i < d; ++i) backward(Tp[i], Tp[i]);
-  }
-  // P = sum_ij C_ij * (lambda u_i u_j) (for W): products transformed one at a time into Y, accumulated in S_0.
-  double* P = nullptr;
-  if (W) {
-    double* acc = S_[0].data();  // the S_j spectra are spent
-    double* Y = S_[std::size_t(d + (sb ? 1 : 0))].data();
-    bool first = true;
-    for (int i = 0; i < d; ++i)
-      for (int j = i; j < d; ++j) {
-        const double* ui = u[std::size_t(i)] + off;
-        const double* uj = u[std::size_t(j)] + off;
-#pragma omp parallel for num_threads(threads_) schedule(static)
-        for (std::int64_t r = 0; r < rows; ++r)
-          for (std::int64_t q = r * px; q < r * px + nx; ++q) Y[q] = lam[q] * ui[q] * uj[q];
-        forward(Y, Y);
-        const double* m = csym_[std::size_t(idx(i, j))].data();
-        const double w = i == j ? 1.0 : 2.0;
-#pragma omp parallel for num_threads(threads_) schedule(static)
-        for (std::int64_t k = 0; k < ns; ++k) {
-          const double re = w * m[k] * Y[2 * k], im = w * m[k] * Y[2 * k + 1];
-          if (first) {
-            acc[2 * k] = re;
-            acc[2 * k + 1] = im;
-          } else {
-            acc[2 * k] += re;
-            acc[2 * k + 1] += im;
-          }
-        }
-        first = false;
-      }
-    backward(acc, acc);
-    P = acc;
-  }
-  // The pointwise pass: f_i = lambda (T_i - sum_j B_ij u_j) + alpha lambda theta a_i; W.
-  const double wth = sb ? alpha * spec_.k.m / (2.0 * d) : 0.0;
-  {
-    const double* Bp[3][3] = {};
-    for (int i = 0; i < d; ++i)
-      for (int j = 0; j < d; ++j) Bp[i][j] = B_[std::size_t(idx(i, j))].data();
-    const double* Tp[3] = {T_[0].data(), d > 1 ? T_[1].data() : nullptr, d > 2 ? T_[2].data() : nullptr};
-    const double* up[3] = {u[0] + off, d > 1 ? u[1] + off : nullptr, d > 2 ? u[2] + off : nullptr};
-    double* fp[3] = {f[0] + off, d > 1 ? f[1] + off : nullptr, d > 2 ? f[2] + off : nullptr};
-    const double* ap[3] = {};
-    if (sb)
-      for (int i = 0; i < d; ++i) ap[i] = a_[std::size_t(i)].data();
-    const double* th = sb ? theta_.data() : nullptr;
-    double* Wp = W ? W + off : nullptr;
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t r = 0; r < rows; ++r)
-      for (std::int64_t q = r * px; q < r * px + nx; ++q) {
-        const double l = lam[q];
-        double uq[3] = {0, 0, 0};
-        for (int j = 0; j < d; ++j) uq[j] = up[j][q];
-        double uG = 0, uBu = 0;
-        for (int i = 0; i < d; ++i) {
-          double bu = 0;
-          for (int j = 0; j < d; ++j) bu += Bp[i][j][q] * uq[j];
-          const double g = Tp[i][q];
-          double fi = l * (g - bu);
-          if (sb) fi += alpha * l * th[q] * ap[i][q];
-          fp[i][q] = fi;
-          uG += uq[i] * g;
-          uBu += uq[i] * bu;
-        }
-        if (Wp) Wp[q] = 0.25 * l * (P[q] - 2.0 * uG + uBu) + (sb ? wth * th[q] * th[q] : 0.0);
-      }
-  }
-  if (W && sb) {  // the alpha lambda A_i * (lambda theta) term, kept out of T_i for W
-    double* t = T_[0].data();
-    for (int i = 0; i < d; ++i) {
-#pragma omp parallel for num_threads(threads_) schedule(static)
-      for (std::int64_t k = 0; k < ns; ++k) {
-        const double s = alpha * asym_[std::size_t(i)][std::size_t(k)];
-        t[2 * k] = s * Th[2 * k + 1];
-        t[2 * k + 1] = -s * Th[2 * k];
-      }
-      backward(t, t);
-      double* fi = f[std::size_t(i)] + off;
-#pragma omp parallel for num_threads(threads_) schedule(static)
-      for (std::int64_t r = 0; r < rows; ++r)
-        for (std::int64_t q = r * px; q < r * px + nx; ++q) fi[q] += lam[q] * t[q];
+#pragma omp for schedule(static)
+    for (std::int64_t k = 0; k < nd; ++k) {
+      const std::int64_t b = dead_rows_[std::size_t(k)] * px;
+      for (T* z : zero)
+        if (z) std::fill(z + b, z + b + nx, T(0));
+      for (double* z : zero_d)
+        if (z) std::fill(z + b, z + b + nx, 0.0);
     }
   }
 }
 
-void Operator::bond_count(const double* lambda, double* out) {
-  double* s = S_[0].data();
-  std::copy(lambda + off_, lambda + off_ + np_, s);
+template <class T>
+void FftOperator<T>::force_and_energy(const ConstFields& u, const Fields& f, double* W) {
+  if (!lambda_) throw std::logic_error("Operator::force before set_mask");
+  const bool sb = spec_.state_based();
+  lambda_u_spectra(u);
+  T* Th = sb ? dilatation(u) : nullptr;
+  combine(Th, sb && !W);
+  const T* P = W ? energy_products(u) : nullptr;
+  pointwise(u, f, W, P);
+  if (W && sb) add_theta_force(f, Th);
+}
+
+// S_j = FFT(lambda u_j): the products for every j in one pass, then the forward transforms.
+template <class T>
+void FftOperator<T>::lambda_u_spectra(const ConstFields& u) {
+  const int d = dim_;
+  const double* lam = lambda_ + off_;
+  T* Sp[3] = {S_[0].data(), d > 1 ? S_[1].data() : nullptr, d > 2 ? S_[2].data() : nullptr};
+  const double* up[3] = {u[0] + off_, d > 1 ? u[1] + off_ : nullptr, d > 2 ? u[2] + off_ : nullptr};
+  rows_pass([&](std::int64_t b, std::int64_t e) {
+    for (int j = 0; j < d; ++j) {
+      T* sj = Sp[j];
+      const double* uj = up[j];
+      for (std::int64_t i = b; i < e; ++i) sj[i] = T(lam[i] * uj[i]);
+    }
+  }, {Sp[0], Sp[1], Sp[2]});
+  for (int j = 0; j < d; ++j) forward(Sp[j], Sp[j]);
+}
+
+// theta = (d/m) lambda [sum_j A_j * (lambda u_j) - sum_j a_j u_j] into theta_; returns FFT(lambda theta) (in S_d).
+template <class T>
+T* FftOperator<T>::dilatation(const ConstFields& u) {
+  const int d = dim_;
+  const std::int64_t ns = ns_, off = off_;
+  const double* lam = lambda_ + off;
+  T* t = T_[0].data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t k = 0; k < ns; ++k) {
+    double re = 0, im = 0;
+    for (int j = 0; j < d; ++j) {
+      const double s = A(j)[k];
+      const T* S = S_[std::size_t(j)].data();
+      re += s * S[2 * k + 1];
+      im -= s * S[2 * k];
+    }
+    t[2 * k] = T(re);
+    t[2 * k + 1] = T(im);
+  }
+  backward(t, t);
+  T* Th = S_[std::size_t(d)].data();
+  T* th = theta_.data();
+  const double c = double(d) / spec_.k.m;
+  rows_pass([&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t i = b; i < e; ++i) {
+      double v = t[i];
+      for (int j = 0; j < d; ++j) v -= a_[std::size_t(j)][i] * u[std::size_t(j)][off + i];
+      th[i] = T(c * lam[i] * v);
+      Th[i] = T(lam[i] * th[i]);
+    }
+  }, {th, Th, nullptr});
+  forward(Th, Th);
+  return Th;
+}
+
+// T_i = sum_j C_ij S_j (+ alpha A_i * (lambda theta) when fuse_theta), all i in one pass over the spectrum, then the
+// backward transforms: T_i holds G_i (+ the theta term) on the real nodes.
+template <class T>
+void FftOperator<T>::combine(const T* Th, bool fuse_theta) {
+  const int d = dim_;
+  const std::int64_t ns = ns_;
+  const double alpha = spec_.k.alpha;
+  const T* Sp[3] = {S_[0].data(), d > 1 ? S_[1].data() : nullptr, d > 2 ? S_[2].data() : nullptr};
+  T* Tp[3] = {T_[0].data(), d > 1 ? T_[1].data() : nullptr, d > 2 ? T_[2].data() : nullptr};
+  const T* Cm[3][3] = {};
+  for (int i = 0; i < d; ++i)
+    for (int j = 0; j < d; ++j) Cm[i][j] = C(idx(i, j));
+  const T* As[3] = {};
+  if (fuse_theta)
+    for (int i = 0; i < d; ++i) As[i] = A(i);
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t k = 0; k < ns; ++k) {
+    double sr[3], si[3];
+    for (int j = 0; j < d; ++j) {
+      sr[j] = Sp[j][2 * k];
+      si[j] = Sp[j][2 * k + 1];
+    }
+    for (int i = 0; i < d; ++i) {
+      double re = 0, im = 0;
+      for (int j = 0; j < d; ++j) {
+        const double m = Cm[i][j][k];
+        re += m * sr[j];
+        im += m * si[j];
+      }
+      if (fuse_theta) {
+        const double a = alpha * As[i][k];
+        re += a * Th[2 * k + 1];
+        im -= a * Th[2 * k];
+      }
+      Tp[i][2 * k] = T(re);
+      Tp[i][2 * k + 1] = T(im);
+    }
+  }
+  for (int i = 0; i < d; ++i) backward(Tp[i], Tp[i]);
+}
+
+// P = sum_ij C_ij * (lambda u_i u_j) (for W) on the real nodes: the spent spectra (all but lambda theta's) hold up to
+// three products at a time, formed in one pass and combined into the first spectrum in one pass over the spectrum.
+template <class T>
+T* FftOperator<T>::energy_products(const ConstFields& u) {
+  const int d = dim_;
+  const std::int64_t ns = ns_;
+  const double* lam = lambda_ + off_;
+  const bool sb = spec_.state_based();
+  std::vector<T*> spare;
+  for (int j = 0; j < int(S_.size()); ++j)
+    if (!(sb && j == d)) spare.push_back(S_[std::size_t(j)].data());
+  T* acc = spare[0];
+  const int G = std::min(3, int(spare.size()) - 1);
+  std::vector<std::array<int, 2>> pairs;
+  for (int i = 0; i < d; ++i)
+    for (int j = i; j < d; ++j) pairs.push_back({i, j});
+  for (std::size_t p0 = 0; p0 < pairs.size(); p0 += std::size_t(G)) {
+    const int ng = int(std::min(std::size_t(G), pairs.size() - p0));
+    T* Y[3] = {};
+    const double* Ui[3] = {};
+    const double* Uj[3] = {};
+    const T* M[3] = {};
+    double w[3] = {};
+    for (int g = 0; g < ng; ++g) {
+      const auto [i, j] = pairs[p0 + std::size_t(g)];
+      Y[g] = spare[std::size_t(1 + g)];
+      Ui[g] = u[std::size_t(i)] + off_;
+      Uj[g] = u[std::size_t(j)] + off_;
+      M[g] = C(idx(i, j));
+      w[g] = i == j ? 1.0 : 2.0;
+    }
+    rows_pass([&](std::int64_t b, std::int64_t e) {
+      for (int g = 0; g < ng; ++g)
+        for (std::int64_t q = b; q < e; ++q) Y[g][q] = T(lam[q] * Ui[g][q] * Uj[g][q]);
+    }, {Y[0], Y[1], Y[2]});
+    for (int g = 0; g < ng; ++g) forward(Y[g], Y[g]);
+    const bool first = p0 == 0;
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t k = 0; k < ns; ++k) {
+      double re = 0, im = 0;
+      for (int g = 0; g < ng; ++g) {
+        re += w[g] * double(M[g][k]) * double(Y[g][2 * k]);
+        im += w[g] * double(M[g][k]) * double(Y[g][2 * k + 1]);
+      }
+      if (first) {
+        acc[2 * k] = T(re);
+        acc[2 * k + 1] = T(im);
+      } else {
+        acc[2 * k] = T(double(acc[2 * k]) + re);
+        acc[2 * k + 1] = T(double(acc[2 * k + 1]) + im);
+      }
+    }
+  }
+  backward(acc, acc);
+  return acc;
+}
+
+// The pointwise pass: f_i = lambda (T_i - sum_j B_ij u_j) + alpha lambda theta a_i; W (when wanted, from P); 0 on the
+// dead rows.
+template <class T>
+void FftOperator<T>::pointwise(const ConstFields& u, const Fields& f, double* W, const T* P) {
+  const int d = dim_;
+  const std::int64_t off = off_;
+  const double* lam = lambda_ + off;
+  const bool sb = spec_.state_based();
+  const double alpha = spec_.k.alpha;
+  const double wth = sb ? alpha * spec_.k.m / (2.0 * d) : 0.0;
+  const T* Bp[3][3] = {};
+  for (int i = 0; i < d; ++i)
+    for (int j = 0; j < d; ++j) Bp[i][j] = B_[std::size_t(idx(i, j))].data();
+  const T* Tp[3] = {T_[0].data(), d > 1 ? T_[1].data() : nullptr, d > 2 ? T_[2].data() : nullptr};
+  const double* up[3] = {u[0] + off, d > 1 ? u[1] + off : nullptr, d > 2 ? u[2] + off : nullptr};
+  double* fp[3] = {f[0] + off, d > 1 ? f[1] + off : nullptr, d > 2 ? f[2] + off : nullptr};
+  const T* ap[3] = {};
+  if (sb)
+    for (int i = 0; i < d; ++i) ap[i] = a_[std::size_t(i)].data();
+  const T* th = sb ? theta_.data() : nullptr;
+  double* Wp = W ? W + off : nullptr;
+  rows_pass([&](std::int64_t b, std::int64_t e) {
+    for (std::int64_t q = b; q < e; ++q) {
+      const double l = lam[q];
+      double uq[3] = {0, 0, 0};
+      for (int j = 0; j < d; ++j) uq[j] = up[j][q];
+      double uG = 0, uBu = 0;
+      for (int i = 0; i < d; ++i) {
+        double bu = 0;
+        for (int j = 0; j < d; ++j) bu += double(Bp[i][j][q]) * uq[j];
+        const double g = double(Tp[i][q]);
+        double fi = l * (g - bu);
+        if (sb) fi += alpha * l * double(th[q]) * double(ap[i][q]);
+        fp[i][q] = fi;
+        uG += uq[i] * g;
+        uBu += uq[i] * bu;
+      }
+      if (Wp) Wp[q] = 0.25 * l * (double(P[q]) - 2.0 * uG + uBu) + (sb ? wth * double(th[q]) * double(th[q]) : 0.0);
+    }
+  }, {nullptr, nullptr, nullptr}, {fp[0], fp[1], fp[2], Wp});
+}
+
+// f_i += alpha lambda A_i * (lambda theta): the term kept out of T_i when W was wanted (T_i's G_i enters W alone).
+template <class T>
+void FftOperator<T>::add_theta_force(const Fields& f, const T* Th) {
+  const std::int64_t ns = ns_;
+  const double* lam = lambda_ + off_;
+  const double alpha = spec_.k.alpha;
+  T* t = T_[0].data();
+  for (int i = 0; i < dim_; ++i) {
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t k = 0; k < ns; ++k) {
+      const double s = alpha * A(i)[k];
+      t[2 * k] = T(s * Th[2 * k + 1]);
+      t[2 * k + 1] = T(-s * Th[2 * k]);
+    }
+    backward(t, t);
+    double* fi = f[std::size_t(i)] + off_;
+    rows_pass([&](std::int64_t b, std::int64_t e) {
+      for (std::int64_t q = b; q < e; ++q) fi[q] += lam[q] * double(t[q]);
+    }, {nullptr, nullptr, nullptr});
+  }
+}
+
+template <class T>
+void FftOperator<T>::bond_count(const double* lambda, double* out) {
+  T* s = S_[0].data();
+  std::transform(lambda + off_, lambda + off_ + np_, s, [](double v) { return T(v); });
   forward(s, s);
   const double* m = osym_.data();
   for (std::int64_t k = 0; k < ns_; ++k) {
-    s[2 * k] *= m[k];
-    s[2 * k + 1] *= m[k];
+    s[2 * k] = T(s[2 * k] * m[k]);
+    s[2 * k + 1] = T(s[2 * k + 1] * m[k]);
   }
   backward(s, s);
   const std::int64_t nx = owned_.cells[0], px = owned_.padded_x(), rows = owned_.cells[1] * owned_.cells[2];
@@ -379,7 +568,8 @@ Eigen::Matrix3d stiffness(const std::vector<std::vector<double>>& csym, const st
 
 }  // namespace
 
-double Operator::max_frequency(double rho) {
+template <class T>
+double FftOperator<T>::max_frequency(double rho) {
   const int d = dim_;
   const double N = double(decomp_.global().nodes());
   std::vector<double> c0(csym_.size(), 0.0);  // the k = 0 symbols (rank 0 holds k = 0)
@@ -410,16 +600,17 @@ double Operator::max_frequency(double rho) {
   return std::sqrt(std::max(lmax, 0.0) / rho);
 }
 
-void Operator::precondition(const ConstFields& r, const Fields& z) {
+template <class T>
+void FftOperator<T>::precondition(const ConstFields& r, const Fields& z) {
   const int d = dim_;
   if (c0_.empty()) max_frequency(1.0);
   const double N = double(decomp_.global().nodes());
   const std::int64_t nx = owned_.cells[0], px = owned_.padded_x(), rows = owned_.cells[1] * owned_.cells[2];
   for (int j = 0; j < d; ++j) {
-    double* s = S_[std::size_t(j)].data();
+    T* s = S_[std::size_t(j)].data();
     const double* rj = r[std::size_t(j)] + off_;
     for (std::int64_t row = 0; row < rows; ++row)
-      for (std::int64_t q = row * px; q < row * px + nx; ++q) s[q] = rj[q];
+      for (std::int64_t q = row * px; q < row * px + nx; ++q) s[q] = T(rj[q]);
     forward(s, s);
   }
   const double adm = spec_.state_based() ? spec_.k.alpha * double(d) / spec_.k.m : 0.0;
@@ -442,18 +633,41 @@ void Operator::precondition(const ConstFields& r, const Fields& z) {
         a += Ki(i, j) * re[j];
         b += Ki(i, j) * im[j];
       }
-      T_[std::size_t(i)][2 * k] = a;
-      T_[std::size_t(i)][2 * k + 1] = b;
+      T_[std::size_t(i)][2 * k] = T(a);
+      T_[std::size_t(i)][2 * k + 1] = T(b);
     }
   }
   for (int i = 0; i < d; ++i) {
-    double* t = T_[std::size_t(i)].data();
+    T* t = T_[std::size_t(i)].data();
     backward(t, t);
     double* zi = z[std::size_t(i)] + off_;
     for (std::int64_t row = 0; row < rows; ++row)
       for (std::int64_t q = row * px; q < row * px + nx; ++q) zi[q] = t[q];
   }
 }
+
+Operator::Operator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads)
+    : dim_(spec.dim()), precision_(spec.precision) {
+  if (precision_ == engine::Precision::f32) impl_ = std::make_unique<FftOperator<float>>(spec, decomposition, threads);
+  else impl_ = std::make_unique<FftOperator<double>>(spec, decomposition, threads);
+}
+
+Operator::~Operator() = default;
+
+void Operator::set_mask(const double* lambda) { impl_->set_mask(lambda); }
+const double* Operator::mask() const { return impl_->lambda_; }
+void Operator::force(const ConstFields& u, const Fields& f) { impl_->force_and_energy(u, f, nullptr); }
+void Operator::force_and_energy(const ConstFields& u, const Fields& f, double* W) { impl_->force_and_energy(u, f, W); }
+void Operator::precondition(const ConstFields& r, const Fields& z) { impl_->precondition(r, z); }
+double Operator::max_frequency(double rho) { return impl_->max_frequency(rho); }
+double Operator::kappa0() const { return impl_->kappa0_; }
+double Operator::fft_pairs() const { return double(impl_->forward_) / 2.0 + double(impl_->backward_) / 2.0; }
+std::int64_t Operator::forward_count() const { return impl_->forward_; }
+std::int64_t Operator::backward_count() const { return impl_->backward_; }
+double Operator::fft_seconds() const { return impl_->fft_seconds_; }
+void Operator::bond_count(const double* lambda, double* out) { impl_->bond_count(lambda, out); }
+const std::vector<double>& Operator::symbol(int i, int j) const { return impl_->csym_[std::size_t(sym_index(dim_, i, j))]; }
+double Operator::beta() const { return impl_->beta_; }
 
 void direct_force(const MechanicsSpec& s, const Grid& g, const double* lambda, const ConstFields& u, const Fields& f) {
   const int d = g.dim;

@@ -25,6 +25,9 @@ const schema::Schema& mechanics_schema() {
       range(required("horizon", Type::number, "delta, length units (m)"), 0, kInf, true),
       range(key("threads", Type::integer, "0", "threads for FFTW and OpenMP, 0 = all CPUs (CLI --threads overrides)"), 0,
             kMaxThreads),
+      choice("precision", {"double", "float"}, "double",
+             "float: the force's FFT path in float (fftwf; u, v, f, W and the energies stay double), time.integrator "
+             "verlet, cpu backend"),
       choice("backend", {"auto", "cpu", "mpi", "cuda"}, "auto",
              "auto = mpi under mpirun with several ranks, else cpu; cuda is not yet supported for mechanics (an input error)"),
       required("material", Type::map, "the peridynamic solid"),

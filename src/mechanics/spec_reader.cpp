@@ -333,6 +333,8 @@ void read_backend(const DeckNode& root, MechanicsSpec& s) {
       why = fmt::format("{} ranks for {} planes (slabs need ranks <= planes)", parallel::size(), planes);
   }
   if (!why.empty()) root.fail_at("backend", fmt::format("backend {}: {}", s.backend_name, why));
+  if (s.precision == engine::Precision::f32 && s.backend != engine::Backend::cpu)
+    root.fail_at("precision", "precision: float runs on the cpu backend only (use precision: double with mpi)");
 }
 
 void preflight(const DeckNode& root, MechanicsSpec& s) {
@@ -341,11 +343,15 @@ void preflight(const DeckNode& root, MechanicsSpec& s) {
   double fields = 3.0 * d + 1;                                  // u, v, f, lambda
   if (s.fracture()) fields += 1;                                 // W
   fields += d;                                                   // body force (allocated when any)
-  fields += (d + (s.state_based() ? 2 : 1)) + d + d * (d + 1) / 2.0;  // operator spectra S, T, B
-  if (s.state_based()) fields += d + 1;                          // a_i, theta
+  double op = (d + (s.state_based() ? 2 : 1)) + d + d * (d + 1) / 2.0;  // operator spectra S, T, B
+  if (s.state_based()) op += d + 1;                                    // a_i, theta
+  const bool f32 = s.precision == engine::Precision::f32;
+  const double symbols = d * (d + 1) / 2.0 + (s.state_based() ? d : 0) + 1;
   s.memory.phase = "time loop";
-  s.memory.add("fields (u, v, f, lambda, W, b) and operator arrays", fields * P * 8.0);
-  s.memory.add("kernel symbols", (d * (d + 1) / 2.0 + (s.state_based() ? d : 0) + 1) * (N / 2.0 + 1) * 8.0);
+  s.memory.add("fields (u, v, f, lambda, W, b)", fields * P * 8.0);
+  s.memory.add(f32 ? "operator arrays (float)" : "operator arrays", op * P * (f32 ? 4.0 : 8.0));
+  s.memory.add("kernel symbols", symbols * (N / 2.0 + 1) * 8.0);
+  if (f32) s.memory.add("kernel symbols (float copies)", (symbols - 1) * (N / 2.0 + 1) * 4.0);
   if (s.steady()) s.memory.add("GMRES basis", double(s.time.krylov.restart + 4) * N * d * 8.0);
   preflight::check_memory(root.child("discretization"), "cells",
                           fmt::format("cells [{}]", fmt::join(std::vector<std::int64_t>(s.grid.cells.begin(), s.grid.cells.begin() + d), ", ")),
@@ -421,6 +427,7 @@ void complete(MechanicsSpec& s) {
   // The stability limit of velocity Verlet, 2 / omega_max, from the discrete symbol of the periodic lattice.
   MechanicsSpec tmp = s;
   tmp.planner = engine::Planner::estimate;
+  tmp.precision = engine::Precision::f64;  // the stability limit from the double symbol
   auto dec = engine::make_serial_decomposition(tmp.grid);
   Operator op(tmp, *dec, 1);
   s.k.beta = op.beta();
@@ -457,6 +464,16 @@ MechanicsSpec read_spec(const DeckNode& root) {
   s.exact = read_vector(root, "exact", dim, true);
   read_time(root, s);
   read_outputs(root, s);
+  s.precision = root.choice("precision") == "float" ? engine::Precision::f32 : engine::Precision::f64;
+  if (s.precision == engine::Precision::f32 && s.steady())
+    root.fail_at("precision", "precision: float is for time.integrator: verlet (the static GMRES solve needs the double "
+                              "operator; use precision: double)");
+  // W = lambda/4 [C * (lambda u u) - 2 u.G + B u u] cancels to about (delta/L)^2 of its terms: in float the breaking test
+  // and the dissipated energy lose their digits (measured on the glass example: 1 % energy imbalance, +58 % fracture
+  // energy against double), so fracture runs in double.
+  if (s.precision == engine::Precision::f32 && s.fracture())
+    root.fail_at("precision", "precision: float is for elastic runs; with fracture (material.G0) the strain energy density "
+                              "W cancels to a few float digits (docs/mechanics.md): use precision: double");
   read_backend(root, s);
   preflight(root, s);
   check_expressions(root, s);

@@ -31,6 +31,7 @@ class Verlet final : public Stepper {
   explicit Verlet(System& sys) : sys_(sys) {}
 
   void start(State* s, double t0) override {
+    build_runs();
     sys_.set_time(t0);
     sys_.constrain(s->uf());
     sys_.op().set_mask(s->lambda.data());
@@ -40,6 +41,7 @@ class Verlet final : public Stepper {
   }
 
   void resume(State* s, double t0) override {
+    build_runs();
     sys_.set_time(t0);
     sys_.constrain(s->uf());
     sys_.op().set_mask(s->lambda.data());
@@ -51,54 +53,84 @@ class Verlet final : public Stepper {
     const double fft0 = sys_.op().fft_seconds();
     const double h = dt, rho = sys_.spec().material.rho;
     const int d = sys_.dim();
-    const auto& nodes = sys_.free_nodes();
-    const std::int64_t nn = std::int64_t(nodes.size());
+    const std::int64_t nr = std::int64_t(runs_.size());
     const int th = sys_.threads();
     const bool body = sys_.has_body_force();
     double work = 0;
-    // Kick and drift; the work of the body force over the drift (trapezoid in time, first half here).
+    // Kick and drift over the runs of consecutive free nodes; the work of the body force over the drift (trapezoid in
+    // time, first half here).
 #pragma omp parallel for num_threads(th) reduction(+ : work) schedule(static)
-    for (std::int64_t q = 0; q < nn; ++q) {
-      const std::int64_t n = nodes[std::size_t(q)];
+    for (std::int64_t r = 0; r < nr; ++r) {
+      const std::int64_t b0 = runs_[std::size_t(r)][0], e0 = runs_[std::size_t(r)][1];
       for (int c = 0; c < d; ++c) {
-        const double bc = body ? s->b[std::size_t(c)][n] : 0.0;
-        double& v = s->v[std::size_t(c)][n];
-        v += 0.5 * h * (s->f[std::size_t(c)][n] + bc) / rho;
-        s->u[std::size_t(c)][n] += h * v;
-        work += 0.5 * bc * h * v;
+        double* v = s->v[std::size_t(c)].data();
+        double* u = s->u[std::size_t(c)].data();
+        const double* f = s->f[std::size_t(c)].data();
+        const double* bf = body ? s->b[std::size_t(c)].data() : nullptr;
+#pragma omp simd reduction(+ : work)
+        for (std::int64_t n = b0; n < e0; ++n) {
+          const double bc = body ? bf[n] : 0.0;
+          v[n] += 0.5 * h * (f[n] + bc) / rho;
+          u[n] += h * v[n];
+          work += 0.5 * bc * h * v[n];
+        }
       }
     }
     sys_.set_time(t + h);
     sys_.constrain(s->uf());
-    // Without W and pinned nodes the energy sums (-1/2 u.f, |f|^2 over Omega = the free nodes) ride on the kick pass.
-    const bool fused_energy = !(sys_.spec().fracture() || sys_.constrained());
-    evaluate(*s, t + h, !fused_energy);
-    double kin = 0, work2 = 0, uf = 0, ff = 0;
-#pragma omp parallel for num_threads(th) reduction(+ : kin, work2, uf, ff) schedule(static)
-    for (std::int64_t q = 0; q < nn; ++q) {
-      const std::int64_t n = nodes[std::size_t(q)];
+    // When the free nodes are all of Omega (no pinned node on any rank) the energy sums (-1/2 u.f or W, |f|^2) and,
+    // with fracture, the breaking test ride on the second kick's pass.
+    const bool fused = fused_;
+    const bool fracture = sys_.spec().fracture(), with_w = fracture || sys_.constrained();
+    evaluate(*s, t + h, !fused);
+    const double* W = with_w ? s->W.data() : nullptr;
+    double* lam = s->lambda.data();
+    const bool test = fused && fracture;
+    const double wc = fracture ? sys_.spec().w_critical() : 0.0;
+    double kin = 0, work2 = 0, uf = 0, ff = 0, ws = 0;
+    std::int64_t broken = 0;
+#pragma omp parallel for num_threads(th) reduction(+ : kin, work2, uf, ff, ws, broken) schedule(static)
+    for (std::int64_t r = 0; r < nr; ++r) {
+      const std::int64_t b0 = runs_[std::size_t(r)][0], e0 = runs_[std::size_t(r)][1];
       for (int c = 0; c < d; ++c) {
-        const double bc = body ? s->b[std::size_t(c)][n] : 0.0;
-        double& v = s->v[std::size_t(c)][n];
-        const double v_half = v, fc = s->f[std::size_t(c)][n];
-        v += 0.5 * h * (fc + bc) / rho;
-        kin += 0.5 * rho * v * v;
-        work2 += 0.5 * bc * h * v_half;
-        uf -= 0.5 * s->u[std::size_t(c)][n] * fc;
-        ff += fc * fc;
+        double* v = s->v[std::size_t(c)].data();
+        const double* u = s->u[std::size_t(c)].data();
+        const double* f = s->f[std::size_t(c)].data();
+        const double* bf = body ? s->b[std::size_t(c)].data() : nullptr;
+#pragma omp simd reduction(+ : kin, work2, uf, ff)
+        for (std::int64_t n = b0; n < e0; ++n) {
+          const double bc = body ? bf[n] : 0.0;
+          const double v_half = v[n], fc = f[n];
+          const double vn = v_half + 0.5 * h * (fc + bc) / rho;
+          v[n] = vn;
+          kin += 0.5 * rho * vn * vn;
+          work2 += 0.5 * bc * h * v_half;
+          uf -= 0.5 * u[n] * fc;
+          ff += fc * fc;
+        }
       }
+      if (W) {
+#pragma omp simd reduction(+ : ws)
+        for (std::int64_t n = b0; n < e0; ++n) ws += W[n];
+      }
+      if (test)
+        for (std::int64_t n = b0; n < e0; ++n)
+          if (lam[n] != 0.0 && W[n] >= wc) {
+            lam[n] = 0.0;
+            ++broken;
+          }
     }
     const double dv = sys_.local().cell_volume();
-    double e[5] = {kin * dv, work * dv, work2 * dv, uf * dv, ff * dv};
-    sys_.reduction().sum(e, 5);
+    double e[6] = {kin * dv, work * dv, work2 * dv, uf * dv, ff * dv, ws * dv};
+    sys_.reduction().sum(e, 6);
     s->kinetic = e[0];
     s->external_work += e[1] + e[2];
-    if (fused_energy) {
-      s->elastic = e[3];
+    if (fused) {
+      s->elastic = with_w ? e[5] : e[3];
       force_norm2_ = e[4];
     }
     s->shadow = s->kinetic + s->elastic - h * h / (8.0 * rho) * force_norm2_;
-    if (sys_.spec().fracture()) damage_update(*s);
+    if (fracture) damage_update(*s, test ? &broken : nullptr);
     t = t + h;
     ++steps_;
     step_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
@@ -149,14 +181,19 @@ class Verlet final : public Stepper {
   // After the step's second kick (so that the kick used the force the elastic energy belongs to): lambda = 0 where
   // W >= W_c; the elastic energy dropped at fixed u is the dissipated energy; F and W are recomputed with the new mask
   // for the next step's first kick.
-  void damage_update(State& s) {
+  // `counted`: the nodes this rank has already broken (in the kick pass), else the test runs here.
+  void damage_update(State& s, const std::int64_t* counted) {
     const double wc = sys_.spec().w_critical();
     std::int64_t broken = 0;
-    for (std::int64_t n : sys_.domain().omega)
-      if (s.lambda[n] != 0.0 && s.W[n] >= wc) {
-        s.lambda[n] = 0.0;
-        ++broken;
-      }
+    if (counted) {
+      broken = *counted;
+    } else {
+      for (std::int64_t n : sys_.domain().omega)
+        if (s.lambda[n] != 0.0 && s.W[n] >= wc) {
+          s.lambda[n] = 0.0;
+          ++broken;
+        }
+    }
     broken = sys_.reduction().sum(broken);
     if (broken == 0) return;
     s.broken_nodes += broken;
@@ -173,7 +210,20 @@ class Verlet final : public Stepper {
     s.fracture += before - s.elastic;
   }
 
+  // The free nodes as runs [begin, end) of consecutive local indices (rows of the Omega box), for contiguous passes;
+  // fused_: no rank has a pinned node (collective, so that every rank takes the same reductions).
+  void build_runs() {
+    runs_.clear();
+    for (std::int64_t n : sys_.free_nodes()) {
+      if (!runs_.empty() && runs_.back()[1] == n) ++runs_.back()[1];
+      else runs_.push_back({n, n + 1});
+    }
+    fused_ = sys_.reduction().sum(std::int64_t(sys_.pinned_nodes().size())) == 0;
+  }
+
   System& sys_;
+  std::vector<std::array<std::int64_t, 2>> runs_;
+  bool fused_ = false;
   std::int64_t applies_ = 0, steps_ = 0, mask_updates_ = 0;
   double force_norm2_ = 0, step_seconds_ = 0, step_fft_seconds_ = 0;
 };

@@ -86,6 +86,8 @@ bad_case face     "boundary.w-: a 2D deck has the faces" -e 's/  x-:/  w-:/'
 bad_case dtbig    "time.dt: time.dt = 10 exceeds the velocity-Verlet stability limit" -e 's/t_final: 0.5}/t_final: 0.5, dt: 10}/'
 bad_case E        "material.E: expected a number > 0" -e 's/E: 1.0/E: -1/'
 bad_case staticG0 "material.G0: fracture under time.integrator: static" -e 's/rho: 1.0}/rho: 1.0, G0: 1}/' -e 's/integrator: verlet/integrator: static/'
+bad_case floatG0  "precision: precision: float is for elastic runs" -e 's/rho: 1.0}/rho: 1.0, G0: 1}/' -e 's/^time:/precision: float\ntime:/'
+bad_case floatst  "precision: precision: float is for time.integrator: verlet" -e 's/integrator: verlet/integrator: static/' -e 's/^time:/precision: float\ntime:/'
 bad_case body     "body_force: expected a list of 2 expressions" -e 's/^time:/body_force: [1, 2, 3]\ntime:/'
 bad_case expr     "does not parse" -e 's/^time:/body_force: ["x^^2", 0]\ntime:/'
 bad_case fftsize  "discretization.fft_size: expected one of exact \| friendly" -e 's/cells: \[28, 16\]}/cells: [28, 16], fft_size: fast}/'
@@ -108,5 +110,30 @@ assert e["max_damage"] == f["max_damage"] and e["max_damage"] > 0, (e["max_damag
 for k in ("kinetic", "elastic", "external_work"):
     a, b = e["energy"][k], f["energy"][k]
     assert abs(a - b) <= 1e-9 * abs(a), (k, a, b)
+PY
+# precision: float (the force's FFT path in fftwf): the elastic run's energies within 1e-5 relative of double's, and the
+# summary says which precision ran.
+sed -e 's/^time:/precision: float\ntime:/' -e 's#out/good#out/goodF#' good.yaml > goodF.yaml
+expect 0 "" -- "$H" run goodF.yaml -q
+python3 - out/good/summary.json out/goodF/summary.json <<'PY' && ok || bad "precision float differs from double"
+import json, sys
+d, f = (json.load(open(p)) for p in sys.argv[1:3])
+assert d["precision"] == "double" and f["precision"] == "float", (d["precision"], f["precision"])
+assert d["steps"] == f["steps"]
+for k in ("kinetic", "elastic"):
+    a, b = d["energy"][k], f["energy"][k]
+    assert a > 0 and abs(a - b) <= 1e-5 * abs(a) and a != b, (k, a, b)
+PY
+# A float run restarted from its checkpoint ends bit for bit where the uninterrupted float run did.
+sed -e 's/t_final: 0.5}/t_final: 1}/' -e 's#every: 10}#every: 10, checkpoint_every: 10, keep_checkpoints: 0}#' \
+  -e 's#out/goodF#out/floatA#' goodF.yaml > floatA.yaml
+expect 0 "" -- "$H" run floatA.yaml -q
+cp -r out/floatA out/floatB
+expect 0 "" -- "$H" run floatA.yaml --out out/floatB --restart out/floatB/checkpoint_000010.h5 -q --force
+python3 - out/floatA/summary.json out/floatB/summary.json <<'PY' && ok || bad "float restart differs from the uninterrupted float run"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+assert a["precision"] == b["precision"] == "float"
+assert b["restarted_from_step"] == 10 and a["steps"] == b["steps"] and a["energy"] == b["energy"], (a["energy"], b["energy"])
 PY
 finish

@@ -42,7 +42,9 @@ struct Fields3 {
   ConstFields c() const { return {a[0].data(), a[1].data(), a[2].data()}; }
 };
 
-void random_fill(const Grid& g, Fields3& u, engine::AlignedBuffer& lam, int dim, unsigned seed, bool mask) {
+// Random u and (with `mask`) a random lambda; `dead`: lambda = 0 on every third row (j + l = 0 mod 3) as well, the rows
+// the operator's passes skip (u stays random there).
+void random_fill(const Grid& g, Fields3& u, engine::AlignedBuffer& lam, int dim, unsigned seed, bool mask, bool dead = false) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(-1, 1);
   for (std::int64_t l = 0; l < g.cells[2]; ++l)
@@ -51,6 +53,7 @@ void random_fill(const Grid& g, Fields3& u, engine::AlignedBuffer& lam, int dim,
         const std::int64_t n = g.padded_index(i, j, l);
         for (int c = 0; c < dim; ++c) u.a[std::size_t(c)][n] = U(rng);
         lam[n] = mask ? (U(rng) > -0.6 ? 1.0 : 0.0) : 1.0;
+        if (dead && (j + l) % 3 == 0) lam[n] = 0.0;
       }
 }
 
@@ -69,15 +72,17 @@ double max_diff(const Grid& g, const Fields3& a, const Fields3& b, int dim, doub
   return e;
 }
 
-void fft_equals_direct(int dim, const std::string& model, const std::string& cells, double delta, const std::string& extra = "") {
+void fft_equals_direct(int dim, const std::string& model, const std::string& cells, double delta, const std::string& extra = "",
+                       bool dead = false, int threads = 1) {
   MechanicsSpec s = spec_of(deck(dim, model, 0.3, cells, delta, extra));
   auto dec = engine::make_serial_decomposition(s.grid);
-  Operator op(s, *dec, 1);
+  Operator op(s, *dec, threads);
   const Grid& g = s.grid;
   Fields3 u(g.padded_size()), f(g.padded_size()), fd(g.padded_size());
   engine::AlignedBuffer lam(g.padded_size());
-  random_fill(g, u, lam, dim, 7u + unsigned(dim), true);
+  random_fill(g, u, lam, dim, 7u + unsigned(dim), true, dead);
   op.set_mask(lam.data());
+  for (auto& a : f.a) std::fill(a.data(), a.data() + g.padded_size(), 1e300);  // every owned entry must be written
   op.force(u.c(), f.f());
   direct_force(s, g, lam.data(), u.c(), fd.f());
   double scale = 0;
@@ -94,6 +99,12 @@ TEST(MechanicsOperator, FftEqualsDirect2DState) { fft_equals_direct(2, "state_ba
 TEST(MechanicsOperator, FftEqualsDirect3DBond) { fft_equals_direct(3, "bond_based", "[12, 10, 8]", 0.26); }
 TEST(MechanicsOperator, FftEqualsDirect3DState) { fft_equals_direct(3, "state_based", "[12, 10, 8]", 0.26); }
 TEST(MechanicsOperator, FftEqualsDirectTrapezoid) { fft_equals_direct(2, "bond_based", "[20, 20]", 0.15, ", quadrature: trapezoid"); }
+// Whole rows without a bonded node (a void half of a box, a z-layer cut-out) are skipped by the passes: the same f.
+TEST(MechanicsOperator, FftEqualsDirectDeadRows) {
+  fft_equals_direct(2, "state_based", "[20, 16]", 0.16, ", plane: strain", true, 2);
+  fft_equals_direct(3, "bond_based", "[12, 10, 8]", 0.26, "", true, 2);
+  fft_equals_direct(3, "state_based", "[12, 10, 8]", 0.26, "", true, 1);
+}
 
 namespace {
 
@@ -213,14 +224,18 @@ TEST(MechanicsOperator, HomogeneousStrainGivesZeroBulkForce) {
 }
 
 TEST(MechanicsOperator, EnergyIdentityWithMask) {
+  for (int dim : {2, 3})
+  for (bool dead : {false, true})
   for (const char* model : {"bond_based", "state_based"}) {
-    MechanicsSpec s = spec_of(deck(3, model, 0.3, "[12, 12, 10]", 0.2));
+    SCOPED_TRACE(testing::Message() << dim << "D " << model << (dead ? " with dead rows" : ""));
+    MechanicsSpec s = spec_of(deck(dim, model, 0.3, dim == 3 ? "[12, 12, 10]" : "[24, 20]", 0.2,
+                                    dim == 2 && std::string(model) == "state_based" ? ", plane: strain" : ""));
     auto dec = engine::make_serial_decomposition(s.grid);
-    Operator op(s, *dec, 1);
+    Operator op(s, *dec, dead ? 2 : 1);
     const Grid& g = s.grid;
     Fields3 u(g.padded_size()), f(g.padded_size()), f2(g.padded_size());
     engine::AlignedBuffer lam(g.padded_size()), W(g.padded_size());
-    random_fill(g, u, lam, 3, 11u, true);
+    random_fill(g, u, lam, dim, 11u, true, dead);
     op.set_mask(lam.data());
     op.force(u.c(), f.f());
     op.force_and_energy(u.c(), f2.f(), W.data());
@@ -230,7 +245,10 @@ TEST(MechanicsOperator, EnergyIdentityWithMask) {
         for (std::int64_t i = 0; i < g.cells[0]; ++i) {
           const std::int64_t n = g.padded_index(i, j, l);
           ew += W[n];
-          for (int c = 0; c < 3; ++c) {
+          if (lam[n] == 0.0) {
+            EXPECT_EQ(W[n], 0.0);
+          }
+          for (int c = 0; c < dim; ++c) {
             ef -= 0.5 * u.a[std::size_t(c)][n] * f.a[std::size_t(c)][n];
             df = std::max(df, std::abs(f.a[std::size_t(c)][n] - f2.a[std::size_t(c)][n]));
             sf = std::max(sf, std::abs(f.a[std::size_t(c)][n]));
@@ -252,4 +270,42 @@ TEST(MechanicsOperator, ContinuumConstantsMatchThePapers) {
   EXPECT_NEAR(spec_of(deck(2, "bond_based", 0, "[20, 16]", d2, ", normalize: continuum, plane: strain")).k.c,
               48 * 2.0 / (5 * pi * std::pow(d2, 3)), 1e-9 * 48 * 2.0 / (5 * pi * std::pow(d2, 3)));
   EXPECT_NEAR(spec_of(deck(1, "bond_based", 0, "[40]", d1, ", normalize: continuum")).k.c, 2 * 2.0 / (d1 * d1), 1e-9);
+}
+
+// precision: float (the FFT path in fftwf, double accumulation, double u/f/W): the same f and W as double to float
+// round-off relative to their maxima, 2D and 3D, both models, with a mask and dead rows; and really in float (the
+// difference is not double round-off).
+TEST(MechanicsOperator, FloatMatchesDouble) {
+  for (int dim : {2, 3})
+    for (const char* model : {"bond_based", "state_based"}) {
+      SCOPED_TRACE(testing::Message() << dim << "D " << model);
+      MechanicsSpec s = spec_of(deck(dim, model, 0.3, dim == 3 ? "[12, 12, 10]" : "[24, 20]", 0.2,
+                                     dim == 2 && std::string(model) == "state_based" ? ", plane: strain" : ""));
+      MechanicsSpec sf = s;
+      sf.precision = engine::Precision::f32;
+      auto dec = engine::make_serial_decomposition(s.grid);
+      Operator op(s, *dec, 1), opf(sf, *dec, 2);
+      EXPECT_EQ(opf.precision(), engine::Precision::f32);
+      const Grid& g = s.grid;
+      Fields3 u(g.padded_size()), f(g.padded_size()), ff(g.padded_size());
+      engine::AlignedBuffer lam(g.padded_size()), W(g.padded_size()), Wf(g.padded_size());
+      random_fill(g, u, lam, dim, 5u, true, true);
+      op.set_mask(lam.data());
+      opf.set_mask(lam.data());
+      op.force_and_energy(u.c(), f.f(), W.data());
+      opf.force_and_energy(u.c(), ff.f(), Wf.data());
+      double scale = 0;
+      const double ef = max_diff(g, ff, f, dim, &scale) / scale;
+      double ew = 0, sw = 0;
+      for (std::int64_t n = 0; n < g.padded_size(); ++n) {
+        if (n % g.padded_x() >= g.cells[0]) continue;  // row padding
+        ew = std::max(ew, std::abs(Wf[n] - W[n]));
+        sw = std::max(sw, std::abs(W[n]));
+      }
+      ew /= sw;
+      EXPECT_LT(ef, 1e-6);  // 2^-24 = 6e-8 per rounding; measured 1.0-1.5e-7
+      EXPECT_LT(ew, 1e-6);
+      EXPECT_GT(ef, 1e-10) << "the float operator computed in double";
+      std::printf("float vs double %s %dD: max|df|/max|f| = %.2e, max|dW|/max|W| = %.2e\n", model, dim, ef, ew);
+    }
 }

@@ -33,15 +33,19 @@ using ConstFields = std::array<const double*, 3>;
 /// d (bond-based: d forward transforms of lambda u_j, d backward of G_i) or d + 1 (state-based: plus theta's
 /// backward and lambda theta's forward). A new mask costs 1 forward and d(d+1)/2 (+ d) backward transforms; W adds
 /// d(d+1)/2 forward transforms and 1 backward.
+/// Precision: `spec.precision` f32 runs the FFT path in float (fftwf; the spectra, C_ij * lambda, A_i * lambda and theta
+/// as float, the symbols computed in double and rounded once, every pointwise pass accumulating in double), serial
+/// decomposition only; u, f, W and lambda stay double. Memory per node then drops by 4 bytes per operator array.
 class Operator {
  public:
   Operator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads);
   ~Operator();
 
   int dim() const { return dim_; }
+  engine::Precision precision() const { return precision_; }
   /// Sets the node mask lambda (a local padded array, 1 bonded / 0 void or broken) and computes B_ij and a_i.
   void set_mask(const double* lambda);
-  const double* mask() const { return lambda_; }
+  const double* mask() const;
   /// f = F(u) on the owned nodes (f's other entries untouched); u and f are local padded arrays (with the offset of
   /// the decomposition applied inside).
   void force(const ConstFields& u, const Fields& f);
@@ -53,42 +57,25 @@ class Operator {
   /// sqrt(max_k lambda_max(K(k)) / rho): the highest angular frequency of the periodic lattice (1/s).
   double max_frequency(double rho);
   /// The preconditioner's regularisation: the smallest diagonal entry of K(k) over k != 0 (N/m^(d+2)).
-  double kappa0() const { return kappa0_; }
+  double kappa0() const;
   /// Forward + backward transform pairs executed so far.
-  double fft_pairs() const { return double(forward_) / 2.0 + double(backward_) / 2.0; }
-  std::int64_t forward_count() const { return forward_; }
+  double fft_pairs() const;
+  std::int64_t forward_count() const;
   /// Seconds spent in the transforms (forward + backward, copies of the MPI backend included).
-  double fft_seconds() const { return fft_seconds_; }
-  std::int64_t backward_count() const { return backward_; }
+  double fft_seconds() const;
+  std::int64_t backward_count() const;
   /// (omega0 * lambda) with omega0 the horizon indicator: bonds of each node to nodes with lambda = 1 (per dV).
   void bond_count(const double* lambda, double* out);
-  /// The symbol of C_ij (multiplier order) for tests: dV Re DFT(C_ij).
+  /// The symbol of C_ij (multiplier order) for tests: dV Re DFT(C_ij), in double.
   const std::vector<double>& symbol(int i, int j) const;
-  double beta() const { return beta_; }
+  double beta() const;
+
+  class Impl;
 
  private:
-  void forward(const double* in, double* spec);
-  void backward(double* spec, double* out);
-  void kernel_symbols();
-  int idx(int i, int j) const;
-
-  const MechanicsSpec& spec_;
-  const engine::Decomposition& decomp_;
-  int dim_, threads_;
-  std::unique_ptr<engine::Convolution> conv_;
-  Grid owned_;
-  std::int64_t off_ = 0, np_ = 0, ns_ = 0;
-  std::vector<std::vector<double>> csym_;  // d(d+1)/2 real symbols of C_ij, scaled by 1/N
-  std::vector<std::vector<double>> asym_;  // d imaginary symbols of A_i (state-based), scaled by 1/N
-  std::vector<double> osym_;               // horizon indicator symbol (damage counts), scaled by 1/N
-  std::vector<engine::AlignedBuffer> S_, T_;  // spectra: d inputs, d outputs (+1 scratch)
-  std::vector<engine::AlignedBuffer> B_;      // d(d+1)/2 fields C_ij * lambda
-  std::vector<engine::AlignedBuffer> a_;      // d fields A_i * lambda (state-based)
-  engine::AlignedBuffer theta_;
-  const double* lambda_ = nullptr;
-  std::vector<double> c0_;  // the k = 0 symbols of C_ij (scaled)
-  double beta_ = 0, kappa0_ = 0, fft_seconds_ = 0;
-  std::int64_t forward_ = 0, backward_ = 0;
+  int dim_;
+  engine::Precision precision_;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// The same force density by the direct double sum over the horizon (serial, O(N m^d)), for verification:

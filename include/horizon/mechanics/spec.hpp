@@ -105,6 +105,7 @@ struct MechanicsSpec {
   bool periodic = false;  ///< domain.periodic: Omega is the whole periodic box
   int threads = 0;
   engine::Planner planner = engine::Planner::measure;
+  engine::Precision precision = engine::Precision::f64;  ///< deck `precision` (float: the FFT path in float, serial)
   std::string backend_name = "auto";
   engine::Backend backend = engine::Backend::cpu;
   std::string deck_identity, deck_resolved;
