@@ -40,6 +40,7 @@ class Bdf2Stepper final : public Stepper {
     h_next_ = cfg.dt_initial > 0 ? cfg.dt_initial : 1e-3 * cfg.dt;
     if (cfg.adaptive) {
       rk_ = std::make_unique<Rkl2Step>(sys_, cfg.rate, cfg.safety);
+      rk_->set_precise_stages(true);  // precision float: the explicit start in double (its estimate sees float noise)
       f0_.resize(n);
       f1_.resize(n);
       explicit_ = true;
@@ -118,7 +119,7 @@ class Bdf2Stepper final : public Stepper {
   // Explicit start: xc_ = one RKL2 step from hist_[0] over [t, t + h]; returns its scaled error estimate.
   double take_explicit(double t, double h) {
     const std::vector<double>& x0 = hist_[0];
-    if (!f0_valid_) sys_.rhs(x0.data(), t, f0_.data());
+    if (!f0_valid_) sys_.rhs(x0.data(), t, f0_.data(), true);
     f0_valid_ = true;
     const int s = rk_->stages(h);
     const double* y = rk_->take(x0.data(), f0_.data(), t, h, s);

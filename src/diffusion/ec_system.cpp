@@ -10,7 +10,8 @@ namespace horizon::diffusion {
 EcSystem::EcSystem(DiffusionSystem& sys) : sys_(sys), d_(sys.domain()), threads_(sys.threads()) {
   const std::int64_t n = sys.local().padded_size();
   U_ = AlignedBuffer(n);
-  LU_ = AlignedBuffer(n);
+  in_place_ = sys.decomposition().name() == "serial" && !sys.spec().direct && !sys.spec().nonlinear;
+  if (!in_place_) LU_ = AlignedBuffer(n);
   r_ = AlignedBuffer(n);
   g0_ = AlignedBuffer(n);
 }
@@ -29,8 +30,9 @@ void EcSystem::constraints_at(double t) {
   }
 }
 
-void EcSystem::op(const double* U, double* LU, double t) {
-  sys_.apply(U, LU, t);
+void EcSystem::op(const double* U, double* LU, double t, bool precise) {
+  if (precise) sys_.apply_double(U, LU, t);
+  else sys_.apply(U, LU, t);
   ++applies_;
 }
 
@@ -43,10 +45,10 @@ void EcSystem::expand(const double* x, double t, double* u) {
   sys_.constrain(u);
 }
 
-void EcSystem::apply_field(double t) {
+void EcSystem::apply_field(double t, bool precise) {
   constraints_at(t);
   sys_.constrain(U_.data());
-  op(U_.data(), LU_.data(), t);
+  op(U_.data(), lu(), t, precise);
   const NodeFunction* src = sys_.source();
   if (src && (src->depends_on_time() ? t != t_r_ : t_r_ == -1e300)) {
     src->evaluate_at(d_.omega, nullptr, t, r_.data());
@@ -54,9 +56,9 @@ void EcSystem::apply_field(double t) {
   }
 }
 
-void EcSystem::rhs_field(const double* U, double t, double* f) {
-  op(U, LU_.data(), t);
-  gather(LU_.data(), f);
+void EcSystem::rhs_field(const double* U, double t, double* f, bool precise) {
+  op(U, lu(), t, precise);
+  gather(lu(), f);
   if (const NodeFunction* src = sys_.source()) {
     if (src->depends_on_time() ? t != t_r_ : t_r_ == -1e300) {
       src->evaluate_at(d_.omega, nullptr, t, r_.data());
@@ -70,9 +72,9 @@ void EcSystem::rhs_field(const double* U, double t, double* f) {
   }
 }
 
-void EcSystem::rhs(const double* x, double t, double* f) {
+void EcSystem::rhs(const double* x, double t, double* f, bool precise) {
   expand(x, t, U_.data());
-  rhs_field(U_.data(), t, f);
+  rhs_field(U_.data(), t, f, precise);
 }
 
 void EcSystem::forcing(double t, double* f) {
@@ -85,7 +87,7 @@ void EcSystem::forcing(double t, double* f) {
   std::fill(U_.data(), U_.data() + sys_.local().padded_size(), 0.0);
   constraints_at(t);
   sys_.constrain(U_.data());
-  rhs_field(U_.data(), t, f);
+  rhs_field(U_.data(), t, f, true);
   if (constant) {
     f0_.assign(f, f + d_.omega.size());
     f0_ready_ = true;
@@ -112,13 +114,19 @@ void EcSystem::jacobian(const double* x, double* y) {
   const double* g0 = g0_.data();
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::int64_t q = 0; q < ng; ++q) U[gm[q]] -= g0[gm[q]];
-  op(U, LU_.data(), t_set_);
-  gather(LU_.data(), y);
+  op(U, lu(), t_set_);
+  gather(lu(), y);
 }
 
 PeriodicPreconditioner::PeriodicPreconditioner(DiffusionSystem& sys)
-    : sys_(sys), d_(sys.domain()), threads_(sys.threads()), nu_(sys.nu()), buf_(sys.local().padded_size()) {
-  conv_ = sys.convolution(true);  // plans first; they run in place on buf_
+    : sys_(sys), d_(sys.domain()), threads_(sys.threads()), nu_(sys.nu()) {
+  if (sys.spec().precision == Precision::f32 && sys.decomposition().name() == "serial") {
+    conv_f_ = make_serial_convolution<float>(sys.global(), threads_, sys.spec().planner, true);  // plans first
+    buf_f_ = AlignedBufferF(sys.local().padded_size());
+  } else {
+    conv_ = sys.convolution(true);  // plans first; they run in place on buf_
+    buf_ = AlignedBuffer(sys.local().padded_size());
+  }
   beta_ = sys.beta();
   sym_ = sys.symbol();
   mult_.assign(sym_.size(), 1.0);
@@ -151,9 +159,22 @@ void PeriodicPreconditioner::set_shift(double a, double b) {
 #pragma omp parallel for simd num_threads(threads_) schedule(static)
     for (std::size_t k = 0; k < ns; ++k) m[k] = inv_n / (a + b * d[k]);
   }
+  if (conv_f_) mult_f_.assign(mult_.begin(), mult_.end());
 }
 
 void PeriodicPreconditioner::apply(const double* v, double* z) {
+  if (conv_f_) {
+    float* b = buf_f_.data();
+    std::fill(b, b + sys_.local().padded_size(), 0.0f);
+    const std::int64_t n = std::int64_t(d_.omega.size());
+    const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t q = 0; q < n; ++q) b[om[q]] = float(v[q]);
+    conv_f_->convolve(b, b, mult_f_.data());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t q = 0; q < n; ++q) z[q] = double(b[om[q]]);
+    return;
+  }
   double* b = buf_.data();
   std::fill(b, b + sys_.local().padded_size(), 0.0);
   const std::int64_t n = std::int64_t(d_.omega.size());

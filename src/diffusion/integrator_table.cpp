@@ -31,6 +31,7 @@ std::unique_ptr<Stepper> make_explicit(DiffusionSystem& sys, const IntegratorCon
 template <std::unique_ptr<Stepper> (*F)(DiffusionSystem&, const IntegratorConfig&)>
 std::unique_ptr<Stepper> with_operator(DiffusionSystem& sys, const IntegratorConfig& cfg) {
   sys.op();  // the operator's plans first, then the stepper's (preconditioner) plans
+  if (cfg.adaptive) sys.double_op();  // precision float: adaptive bdf2 starts in double (its plans now)
   return F(sys, cfg);
 }
 

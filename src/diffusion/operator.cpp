@@ -126,6 +126,46 @@ class FftOperator final : public Operator {
   AlignedBuffer conv_[4];
 };
 
+// Linear operator (eq. 30) with float transforms: u rounded row by row into a float buffer, fftwf r2c, the float
+// multiplier nu (dV mu_hat - beta)/N, c2r, and the result widened into Lu (double, padding zeroed). Passes: one
+// narrowing, one spectral (8-byte complex), one widening: half the bytes of the double pair. Serial only.
+class FloatFftOperator final : public Operator {
+ public:
+  FloatFftOperator(const Grid& g, const Kernel& k, double nu, int threads, Planner planner)
+      : g_(g), threads_(resolve_threads(threads)), beta_(discrete_beta(g, k)) {
+    conv_ = make_serial_convolution<float>(g, threads, planner, true);  // plans first (in place on buf_ later)
+    buf_ = AlignedBufferF(g.padded_size());
+    const std::vector<double> sym = kernel_symbol(g, k);  // dV mu_hat_k, computed in double
+    const double inv_n = 1.0 / double(g.nodes());
+    mult_.resize(sym.size());
+    for (std::size_t q = 0; q < sym.size(); ++q) mult_[q] = float(nu * (sym[q] - beta_) * inv_n);
+  }
+
+  double beta() const override { return beta_; }
+  const Grid& grid() const override { return g_; }
+
+  void apply(const double* u, double* Lu, double) override {
+    float* b = buf_.data();
+    for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) {
+      for (std::int64_t n = lo; n < hi; ++n) b[n] = float(u[n]);
+    });
+    conv_->convolve(b, b, mult_.data());
+    const std::int64_t pad = g_.padded_x() - g_.cells[0];
+    for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) {
+      for (std::int64_t n = lo; n < hi; ++n) Lu[n] = double(b[n]);
+      for (std::int64_t n = hi; n < hi + pad; ++n) Lu[n] = 0.0;
+    });
+  }
+
+ private:
+  Grid g_;
+  int threads_;
+  double beta_;
+  std::unique_ptr<BasicConvolution<float>> conv_;
+  AlignedBufferF buf_;
+  std::vector<float> mult_;
+};
+
 // ---- direct (meshfree) operator ---------------------------------------------------------------------------
 
 constexpr int kChunk = 256;  // nodes of a row processed together (accumulators stay in L1)
@@ -281,6 +321,11 @@ std::unique_ptr<Operator> make_fft_operator(const Grid& g, const Kernel& k, doub
   const std::vector<double> sym = kernel_symbol(g, k);               // dV mu_hat_k
   return std::make_unique<FftOperator>(g, std::move(conv), sym, discrete_beta(g, k), k.delta(), nu, std::move(nonlinear),
                                        threads);
+}
+
+std::unique_ptr<Operator> make_float_fft_operator(const Grid& g, const Kernel& k, double nu, int threads,
+                                                  Planner planner) {
+  return std::make_unique<FloatFftOperator>(g, k, nu, threads, planner);
 }
 
 std::unique_ptr<Operator> make_fft_operator(const Grid& local, std::unique_ptr<Convolution> conv,

@@ -71,6 +71,12 @@ int add_stepper_buffers(const MemoryModel& m, preflight::MemoryEstimate& loop, d
   const bool rk4 = m.integrator == "rk4";
   int plans = 0;
   auto fft_operator = [&](preflight::MemoryEstimate& e) {
+    if (m.f32) {  // the float operator of the EC system: float transform buffer and multiplier
+      e.add("FFT operator, float (transform buffer, kernel spectrum)", 4 * P + 4 * S);
+      ctor_extra = std::max(ctor_extra, symbol);
+      ++plans;
+      return;
+    }
     double b = pad + spec;  // plan buffer + spectral multiplier
     if (m.nonlinear) {
       b += (m.f_identity ? 0.0 : pad) + (m.nonlinear_same || m.h_identity ? 0.0 : pad) + (m.nonlinear_same ? 2 : 4) * pad;
@@ -110,9 +116,20 @@ int add_stepper_buffers(const MemoryModel& m, preflight::MemoryEstimate& loop, d
   } else {
     if (m.direct) direct_operator(loop);
     else fft_operator(loop);
-    loop.add("EC system (U, L U, r, g0; cached forcing)", 4 * pad + 8 * O);
+    if (m.f32 && m.adaptive) {  // float bdf2: the explicit start and the forcing in double
+      loop.add("FFT operator, double (explicit start, forcing)", pad + spec);
+      ++plans;
+    }
+    if (m.serial && !m.direct && !m.nonlinear)  // L U in place of U
+      loop.add("EC system (U = L U in place, r, g0; cached forcing)", 3 * pad + 8 * O);
+    else
+      loop.add("EC system (U, L U, r, g0; cached forcing)", 4 * pad + 8 * O);
     if (implicit) {
-      loop.add("periodic preconditioner (plan buffer, symbol, multiplier, eigenvalues)", pad + 3 * spec);
+      if (m.f32)
+        loop.add("periodic preconditioner, float transforms (plan buffer, symbol, multipliers, eigenvalues)",
+                 4 * P + 3 * spec + 4 * S);
+      else
+        loop.add("periodic preconditioner (plan buffer, symbol, multiplier, eigenvalues)", pad + 3 * spec);
       ctor_extra = std::max(ctor_extra, symbol);
       ++plans;
     }

@@ -72,7 +72,7 @@ const double* Rkl2Step::take(const double* y0, const double* f0, double t, doubl
     }
   }
   for (int j = 2; j <= s; ++j) {
-    sys_.apply_field(t + C.ct[std::size_t(j - 1)] * h);  // constraints on Y_{j-1} at its stage time, F(Y_{j-1})
+    sys_.apply_field(t + C.ct[std::size_t(j - 1)] * h, precise_stages_);  // F(Y_{j-1}) at its stage time
     const double* LU = sys_.applied();
     const double* r = sys_.source();
     const double mu = C.mu[std::size_t(j)], nv = C.nu[std::size_t(j)], c0 = 1.0 - mu - nv;
@@ -103,7 +103,7 @@ const double* Rkl2Step::take(const double* y0, const double* f0, double t, doubl
 }
 
 void Rkl2Step::rhs_of_last(double t, double* f) {
-  sys_.apply_field(t);
+  sys_.apply_field(t, true);
   const double* LU = sys_.applied();
   const double* r = sys_.source();
   const std::int64_t N = std::int64_t(sys_.size());
@@ -179,7 +179,7 @@ class Rkl2Stepper final : public Stepper {
       return;
     }
     // Adaptive: F(y^{n+1}) of an accepted step is the next step's first stage (FSAL).
-    if (!f0_valid_) sys_.rhs(y0_.data(), t, f0_.data());
+    if (!f0_valid_) sys_.rhs(y0_.data(), t, f0_.data(), true);
     f0_valid_ = true;
     const std::size_t N = sys_.size();
     const double rem = dt;

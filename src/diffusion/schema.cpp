@@ -38,7 +38,8 @@ const schema::Schema& diffusion_schema() {
                                                 "may use are capped to them; CLI --threads overrides)"),
             0, kMaxThreads),
       choice("precision", {"double", "float"}, "double",
-             "float: fftwf transforms for the fused linear FFT steps (euler ec/vp, rk4 ec), cpu backend"),
+             "float: fftwf transforms of the linear FFT operator, cpu backend (euler ec/vp, rk4 ec: fused steps; "
+             "fixed-step rkl2 ec, adaptive bdf2 ec: float operator and preconditioner, double vectors)"),
       choice("backend", {"auto", "cpu", "mpi", "cuda"}, "auto",
              "where the fields live: auto = mpi under mpirun with several ranks, else cpu (docs/gpu.md, docs/scaling.md); "
              "CLI --backend overrides"),

@@ -371,6 +371,7 @@ preflight::MemoryEstimate preflight_memory(const DeckNode& root, const Diffusion
   m.grid = s.grid;
   m.integrator = s.time.integrator;
   m.direct = s.direct;
+  m.serial = s.backend != engine::Backend::mpi;
   m.f32 = s.precision == Precision::f32;
   m.fused = s.fused();
   m.vp = s.method == ConstraintMethod::vp;

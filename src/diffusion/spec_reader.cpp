@@ -463,6 +463,16 @@ void read_outputs(const DeckNode& root, DiffusionSpec& s) {
   }
 }
 
+// precision: float through the EC system (float operator and preconditioner transforms, double vectors) where it
+// pays: fixed-step rkl2 (every stage in float) and adaptive bdf2 (its explicit start, whose error estimate sees float
+// noise, in double; the GMRES solves, stopped at a tenth of the predictor's residual, in float). Not the fixed-step
+// implicit integrators or the steady solve: GMRES to solver.tol (1e-8) against a float operator takes 1.3-1.7x the
+// iterations of double (64^3 cube, docs/benchmarks.md).
+bool float_ec_system(const DiffusionSpec& s) {
+  if (s.direct || s.nonlinear || s.method != ConstraintMethod::ec || s.steady()) return false;
+  return (s.time.integrator == "rkl2" && !s.time.adaptive) || (s.time.integrator == "bdf2" && s.time.adaptive);
+}
+
 // backend: resolved for this job, then every capability the run needs checked.
 void read_backend(const DeckNode& root, DiffusionSpec& s) {
   s.backend_name = root.choice("backend");
@@ -471,9 +481,17 @@ void read_backend(const DeckNode& root, DiffusionSpec& s) {
   if (why.empty()) why = backend_problem(s, parallel::size());
   if (!why.empty()) root.fail_at("backend", fmt::format("backend {} ({}): {}", s.backend_name,
                                                         engine::backend_name(s.backend), why));
-  if (s.precision == Precision::f32 && (s.direct || s.nonlinear || !s.fused()))
+  if (s.precision == Precision::f32 && s.time.integrator == "rkl2" && s.time.adaptive)
+    root.fail_at("precision", "precision: float with adaptive rkl2 (time.rtol/atol): its error estimate differences "
+                              "F(y) h-scaled, where float rounding (about 1e-7 of nu beta max|u|) swamps the tolerances; "
+                              "use fixed steps, time.integrator: bdf2 (float solves after a double start) or "
+                              "precision: double");
+  if (s.precision == Precision::f32 && !s.fused() && !float_ec_system(s))
     root.fail_at("precision", "precision: float is available for the linear FFT operator with time.integrator euler "
-                              "(constraint ec or vp) or rk4 (ec); use precision: double here");
+                              "(constraint ec or vp), rk4 (ec), rkl2 with fixed steps (ec) or adaptive bdf2 (ec, "
+                              "time.rtol/atol); not for cn, backward_euler, fixed-step bdf2 or the steady solve (GMRES "
+                              "to solver.tol against a float operator costs more than it saves), the direct operator "
+                              "or a nonlinear kernel; use precision: double here");
 }
 
 // The identity a checkpoint is checked against: the resolved deck without its output settings, and without

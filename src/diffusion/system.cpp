@@ -75,6 +75,8 @@ Operator& DiffusionSystem::op() {
     if (s.direct) {
       if (decomp_->name() != "serial") throw RuntimeError("the direct operator is serial only");
       op_ = make_direct_operator(global(), s.kernel, s.nu, s.nonlinear, threads_);
+    } else if (decomp_->name() == "serial" && s.precision == Precision::f32 && !s.nonlinear) {
+      op_ = make_float_fft_operator(global(), s.kernel, s.nu, threads_, s.planner);
     } else if (decomp_->name() == "serial") {
       op_ = make_fft_operator(global(), s.kernel, s.nu, s.nonlinear, threads_, s.planner);
     } else {
@@ -92,6 +94,20 @@ void DiffusionSystem::apply(const double* U, double* LU, double t) {
   ++applies_;
 }
 
+Operator& DiffusionSystem::double_op() {
+  Operator& o = op();
+  if (spec_.precision != Precision::f32 || spec_.nonlinear || spec_.direct || decomp_->name() != "serial") return o;
+  if (!double_op_) double_op_ = make_fft_operator(global(), spec_.kernel, spec_.nu, std::nullopt, threads_, spec_.planner);
+  return *double_op_;
+}
+
+void DiffusionSystem::apply_double(const double* U, double* LU, double t) {
+  const std::int64_t off = offset();
+  double_op().apply(U + off, LU + off, t);
+  ++applies_;
+  ++double_applies_;
+}
+
 nlohmann::json DiffusionSystem::step_cost() const {
   nlohmann::json h = exchange_ ? exchange_->report() : nlohmann::json::object();
   std::int64_t v[2] = {h.value("halo_values_received", std::int64_t(0)), h.value("halo_exchanges", std::int64_t(0))};
@@ -100,7 +116,8 @@ nlohmann::json DiffusionSystem::step_cost() const {
   return {{"halo_values_per_exchange", v[0]},  // values received per exchange, summed over the ranks
           {"halo_exchanges", v[1] / ranks},
           {"halo_seconds_max", reduction().max(h.value("halo_seconds", 0.0))},
-          {"operator_applies", applies_}};
+          {"operator_applies", applies_},
+          {"operator_applies_double", spec_.precision == Precision::f32 ? double_applies_ : applies_}};
 }
 
 std::unique_ptr<engine::Decomposition> make_decomposition(const DiffusionSpec& spec) {

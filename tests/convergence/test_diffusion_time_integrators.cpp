@@ -199,29 +199,33 @@ TEST(DiffusionTimeIntegrators, AdaptiveBdf2ToleranceControlsError) {
   EXPECT_LE(b["solver"]["krylov_iterations_max"].get<int>(), 20);
 }
 
+namespace {
+// The 3D cube example at 24^3 (estimate plans, no fields, without its finite-difference reference), with overrides.
+nlohmann::json run_cube(std::vector<std::string> ov) {
+  std::string base = std::string(HORIZON_SOURCE_DIR) + "/examples/diffusion-3d-cube-cutout/deck.yaml";
+  ov.push_back("discretization.cells=[24,24,24]");
+  ov.push_back("discretization.planner=estimate");
+  ov.push_back("output.fields=false");
+  ov.push_back("output.dir=" + scratch());
+  std::ifstream in(base);
+  std::string text, line;
+  while (std::getline(in, line))
+    if (line.rfind("reference:", 0) != 0) text += line + "\n";
+  auto p = horizon::registry::make_problem(horizon::Deck::from_string(text, "<cube>", ov));
+  std::filesystem::remove_all(scratch());
+  horizon::OutputDir out(p->output_dir(), true);
+  horizon::RunOptions o;
+  o.quiet = true;
+  o.threads = 1;
+  return p->run(out, o);
+}
+}  // namespace
+
 // 3D cube with the cutout (Neumann + Dirichlet fictitious nodes, nearest mirror), coarse: GMRES iterations of
 // CN at a large dt stay bounded, and the steady solve equals BDF2 (dt 0.1, L-stable, exact at steady state) run to
 // t = 1.5 (decay e^-37 of the slowest mode).
 TEST(DiffusionTimeIntegrators, CubeGmresBoundedAndSteady) {
-  std::string base = std::string(HORIZON_SOURCE_DIR) + "/examples/diffusion-3d-cube-cutout/deck.yaml";
-  auto go = [&](std::vector<std::string> ov) {
-    ov.push_back("discretization.cells=[24,24,24]");
-    ov.push_back("discretization.planner=estimate");
-    ov.push_back("output.fields=false");
-    ov.push_back("output.dir=" + scratch());
-    // The example's deck without its (slow, unrelated) finite-difference reference line.
-    std::ifstream in(base);
-    std::string text, line;
-    while (std::getline(in, line))
-      if (line.rfind("reference:", 0) != 0) text += line + "\n";
-    auto p = horizon::registry::make_problem(horizon::Deck::from_string(text, "<cube>", ov));
-    std::filesystem::remove_all(scratch());
-    horizon::OutputDir out(p->output_dir(), true);
-    horizon::RunOptions o;
-    o.quiet = true;
-    o.threads = 1;
-    return p->run(out, o);
-  };
+  auto go = run_cube;
   auto cn = go({"time.integrator=cn", "time.dt=0.02", "time.t_final=0.1"});
   auto st = go({"time.mode=steady", "solver.tol=1e-11"});
   // BDF2 with 15 steps of 0.1 to t = 1.5: L-stable, and its fixed point is exactly the steady solution.
@@ -233,6 +237,37 @@ TEST(DiffusionTimeIntegrators, CubeGmresBoundedAndSteady) {
   EXPECT_LE(cn["solver"]["krylov_iterations_max"].get<int>(), 40);
   EXPECT_LE(st["solver"]["krylov_iterations_max"].get<int>(), 150);
   EXPECT_LT(d, 1e-6);
+}
+
+// precision: float through the EC system (24^3 cube): fixed-step RKL2 with every stage in float, and adaptive BDF2
+// (double explicit start, float GMRES solves) agree with double to far below the integrators' own time error, and
+// float adaptive BDF2 takes about the same steps and FFT pairs as double (the float noise does not reach its error
+// control; with float stages in its start it would: 64^3, 591 instead of 152 steps).
+TEST(DiffusionTimeIntegrators, FloatEcIntegratorsMatchDouble) {
+  auto pairs = [](const nlohmann::json& r) {
+    const auto& s = r["solver"];
+    return r["operator_applies"].get<long long>() + s.value("krylov_iterations_total", 0LL) + s.value("linear_solves", 0LL);
+  };
+  const std::vector<std::string> rk{"time.integrator=rkl2", "time.dt=2e-3", "time.t_final=0.1"};
+  auto rd = run_cube(rk), rf = run_cube([&] { auto v = rk; v.push_back("precision=float"); return v; }());
+  const std::vector<std::string> bd{"time.integrator=bdf2", "time.dt=0.05", "time.rtol=5e-4", "time.atol=5e-6",
+                                    "time.t_final=0.5"};
+  auto bdd = run_cube(bd), bdf = run_cube([&] { auto v = bd; v.push_back("precision=float"); return v; }());
+  const double er = probe_diff(rd, rf), eb = probe_diff(bdd, bdf);
+  std::printf("float vs double, 24^3 cube: rkl2 dt 2e-3 %.3e; adaptive bdf2 %.3e (%lld vs %lld FFT pairs, %lld vs %lld "
+              "steps, %lld of %lld applies in double)\n", er, eb, pairs(bdf), pairs(bdd),
+              bdf["solver"]["accepted_steps"].get<long long>(), bdd["solver"]["accepted_steps"].get<long long>(),
+              bdf["step_cost"]["operator_applies_double"].get<long long>(), bdf["operator_applies"].get<long long>());
+  EXPECT_EQ(rf["precision"], "float");
+  EXPECT_EQ(bdf["precision"], "float");
+  EXPECT_GT(er, 0.0);  // the float path ran
+  EXPECT_LE(er, 1e-5);
+  EXPECT_GT(eb, 0.0);
+  EXPECT_LE(eb, 5e-5);
+  EXPECT_EQ(rf["step_cost"]["operator_applies_double"].get<long long>(), 0);
+  EXPECT_GT(bdf["step_cost"]["operator_applies_double"].get<long long>(), 0);
+  EXPECT_LT(bdf["step_cost"]["operator_applies_double"].get<long long>(), bdf["operator_applies"].get<long long>());
+  EXPECT_LE(double(pairs(bdf)), 1.1 * double(pairs(bdd)));
 }
 
 TEST(DiffusionTimeIntegrators, DeckErrors) {
@@ -260,6 +295,17 @@ TEST(DiffusionTimeIntegrators, DeckErrors) {
   std::string ks = k;
   ks.replace(ks.find("rtol: 1e-4"), 10, "rtol: 1e-4, stages: 5");
   EXPECT_NE(err(ks).find("fixed-step rkl2"), std::string::npos) << err(ks);
+  // precision: float with the EC integrators: fixed-step rkl2 and adaptive bdf2 only.
+  std::string fk = k;
+  fk += "precision: float\n";
+  EXPECT_NE(err(fk).find("precision: float with adaptive rkl2"), std::string::npos) << err(fk);
+  EXPECT_EQ(err(deck1d("rkl2", 0.1, 1.0) + "precision: float\n"), "");
+  std::string fb = deck1d("bdf2", 0.1, 1.0);
+  fb.replace(fb.find("force_dt: true"), 14, "rtol: 1e-4");
+  EXPECT_EQ(err(fb + "precision: float\n"), "");
+  for (const char* i : {"cn", "backward_euler", "bdf2"})
+    EXPECT_NE(err(deck1d(i, 0.1, 1.0) + "precision: float\n").find("not for cn, backward_euler, fixed-step bdf2"),
+              std::string::npos) << i;
 }
 
 // ---------------------------------------------------------------------------------------------------------------

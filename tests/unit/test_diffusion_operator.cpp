@@ -74,6 +74,43 @@ TEST(DiffusionOperator, FftEqualsDirect3D) {
   EXPECT_LE(compare(3, 12, Kernel(KernelType::conic, 0.5, 1.0), true, false), 1e-12);
 }
 
+// precision: float through the EC system: the float-transform linear operator equals the double one to float
+// round-off (relative to max |nu beta u|, the size of the terms it differences), padding zeroed, the same beta.
+TEST(DiffusionOperator, FloatOperatorMatchesDouble) {
+  for (int dim : {1, 2, 3}) {
+    Grid g = make_grid(dim, dim == 3 ? 20 : dim == 2 ? 48 : 300, 2.0);
+    Kernel k(dim == 3 ? KernelType::inverse_square : KernelType::conic, 0.3, 1.0);
+    auto d = make_fft_operator(g, k, 0.7, std::nullopt, 1, Planner::estimate);
+    auto f = make_float_fft_operator(g, k, 0.7, 1, Planner::estimate);
+    EXPECT_EQ(d->beta(), f->beta());
+    AlignedBuffer u(g.padded_size()), a(g.padded_size()), b(g.padded_size());
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> U(-1, 1);
+    double umax = 0;
+    for (std::int64_t l = 0; l < g.cells[2]; ++l)
+      for (std::int64_t j = 0; j < g.cells[1]; ++j)
+        for (std::int64_t i = 0; i < g.cells[0]; ++i) {
+          u[g.padded_index(i, j, l)] = 1.0 + U(rng);
+          umax = std::max(umax, std::abs(u[g.padded_index(i, j, l)]));
+        }
+    for (std::int64_t m = 0; m < g.padded_size(); ++m) b[m] = 99.0;  // padding must come back zero
+    d->apply(u.data(), a.data(), 0.0);
+    f->apply(u.data(), b.data(), 0.0);
+    double diff = 0, pad = 0;
+    for (std::int64_t l = 0; l < g.cells[2]; ++l)
+      for (std::int64_t j = 0; j < g.cells[1]; ++j)
+        for (std::int64_t i = 0; i < g.padded_x(); ++i) {
+          const std::int64_t m = g.padded_index(0, j, l) + i;
+          if (i < g.cells[0]) diff = std::max(diff, std::abs(a[m] - b[m]));
+          else pad = std::max(pad, std::abs(b[m]));
+        }
+    const double scale = 0.7 * d->beta() * umax;
+    EXPECT_EQ(pad, 0.0) << dim;
+    EXPECT_LE(diff / scale, 2e-6) << dim;
+    EXPECT_GT(diff / scale, 1e-10) << dim << ": the float path should differ from double by float round-off";
+  }
+}
+
 TEST(DiffusionKernel, ExpressionKernelMatchesBuiltin) {
   Kernel a(KernelType::conic, 0.2, 3.0);
   Kernel b(KernelType::expression, 0.2, 1.0, Expression("3*(1-r/delta)", {"r", "delta"}));

@@ -36,22 +36,26 @@ class EcSystem {
   void gather(const double* u, double* x) const;
   /// u on Omega <- x, then Gamma from the constraints at time t, Lambda = 0 (u is padded, all nodes).
   void expand(const double* x, double t, double* u);
-  /// f <- F(x, t) (one operator apply, one constraint pass).
-  void rhs(const double* x, double t, double* f);
+  /// f <- F(x, t) (one operator apply, one constraint pass). precise: double transforms also with `precision:
+  /// float` (the evaluations an error estimate differences: float noise in F, about 1e-7 nu beta max|u|, would
+  /// otherwise swamp h F-sized estimates at large steps).
+  void rhs(const double* x, double t, double* f, bool precise = false);
   /// f <- F(U, t) for an already constrained padded field U (no constraint pass).
-  void rhs_field(const double* U, double t, double* f);
+  void rhs_field(const double* U, double t, double* f, bool precise = false);
   /// y <- J x (linear operator only): one operator apply on the homogeneous extension.
   void jacobian(const double* x, double* y);
   /// Fused access for steppers that combine stages over Omega in one pass: write the Omega values of the next
   /// evaluation point into field()[omega[q]] (Gamma and Lambda are owned by the system), then apply_field(t)
   /// applies the constraints at t and the operator; F on Omega is then applied()[omega[q]] + source()[omega[q]]
   /// (source() is null without a source). Same result and cost as rhs() without its gather/scatter passes.
+  /// With the serial linear FFT operator applied() is field() (transformed in place): after apply_field the field
+  /// holds L U, so every Omega value must be written again before the next apply_field.
   double* field() { return U_.data(); }
-  void apply_field(double t);
-  const double* applied() const { return LU_.data(); }
+  void apply_field(double t, bool precise = false);
+  const double* applied() const { return in_place_ ? U_.data() : LU_.data(); }
   const double* source() const { return sys_.source() ? r_.data() : nullptr; }
-  /// f <- F(0, t) (boundary data and source only). When neither the boundary data nor the source depend on t
-  /// the first result is cached and later calls copy it (no operator apply).
+  /// f <- F(0, t) (boundary data and source only; double transforms). When neither the boundary data nor the
+  /// source depend on t the first result is cached and later calls copy it (no operator apply).
   void forcing(double t, double* f);
   /// Number of operator applies so far.
   std::int64_t applies() const { return applies_; }
@@ -64,11 +68,15 @@ class EcSystem {
 
  private:
   void constraints_at(double t);
-  void op(const double* U, double* LU, double t);
+  void op(const double* U, double* LU, double t, bool precise = false);
+  double* lu() { return in_place_ ? U_.data() : LU_.data(); }
   DiffusionSystem& sys_;
   const Domain& d_;
   int threads_;
   AlignedBuffer U_, LU_, r_, g0_;
+  // Serial linear FFT operator: it transforms U in place (L U overwrites U: no copy into a second array, no LU_);
+  // every entry of U is rewritten before its next use (Omega by the caller, Gamma and Lambda by the constraints).
+  bool in_place_ = false;
   std::vector<double> f0_;  // cached F(0) for time-independent data
   bool f0_ready_ = false;
   double t_set_ = -1e300, t_r_ = -1e300, t_g0_ = -1e300;
@@ -80,7 +88,8 @@ class EcSystem {
 /// applied to v extended by 0 outside Omega and restricted back to Omega. With a = 1, b = theta dt it is the
 /// inverse of (I - theta dt L_periodic), the preconditioner of the implicit steps; with a = 0, b = 1 it
 /// is the inverse of -L_periodic (steady solve), its k = 0 mode (symbol 0) replaced by the smallest
-/// nonzero |nu (beta^N - mu_hat_k)|. Cost: one r2c and one c2r of the periodic grid (the system's convolution).
+/// nonzero |nu (beta^N - mu_hat_k)|. Cost: one r2c and one c2r of the periodic grid (the system's convolution;
+/// with `precision: float` float transforms on a float buffer, serial).
 class PeriodicPreconditioner {
  public:
   explicit PeriodicPreconditioner(DiffusionSystem& sys);
@@ -96,6 +105,10 @@ class PeriodicPreconditioner {
   double dmin_ = 0;
   AlignedBuffer buf_;
   std::unique_ptr<Convolution> conv_;
+  // precision: float: the same transforms in fftwf on a float buffer (a preconditioner needs no more).
+  std::unique_ptr<engine::BasicConvolution<float>> conv_f_;
+  AlignedBufferF buf_f_;
+  std::vector<float> mult_f_;
 };
 
 }  // namespace horizon::diffusion

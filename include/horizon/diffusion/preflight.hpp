@@ -26,8 +26,9 @@ struct MemoryModel {
   Grid grid;
   std::string integrator = "euler";  ///< euler | rk4 | rkl2 | cn | backward_euler | bdf2 | steady
   bool direct = false;               ///< discretization.operator: direct
+  bool serial = true;                ///< not the mpi backend (the EC system transforms its field in place)
   bool fused = false;                ///< the fused linear FFT stepper (euler/rk4, fft, linear)
-  bool f32 = false;                  ///< precision: float (fused stepper only)
+  bool f32 = false;                  ///< precision: float (fused stepper, or the float EC operator)
   bool vp = false;                   ///< constraint.method: vp
   bool nonlinear = false;            ///< nonlinear: {f, h}
   bool nonlinear_same = false;       ///< f and h are the same expression (2 convolutions instead of 4)

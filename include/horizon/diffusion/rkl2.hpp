@@ -28,12 +28,15 @@ double rkl2_error_constant(int s);
 class Rkl2Step {
  public:
   Rkl2Step(EcSystem& sys, double rate, double safety);
+  /// Stages with double transforms also with `precision: float` (EcSystem::apply_field(t, true)).
+  void set_precise_stages(bool on) { precise_stages_ = on; }
   /// Smallest stable stage count for a step h.
   int stages(double h) const { return rkl2_stages(rate_, h, safety_); }
   /// Y_s of one step of size h with s stages from y0 at time t, f0 = F(y0, t); the pointer (an internal buffer)
   /// stays valid until the next call. Y_s is also left in the system's field.
   const double* take(const double* y0, const double* f0, double t, double h, int s);
-  /// f <- F(Y_s, t) for the Y_s of the last take (one apply, no scatter).
+  /// f <- F(Y_s, t) for the Y_s of the last take (one apply, no scatter; double transforms, as it feeds the error
+  /// estimate).
   void rhs_of_last(double t, double* f);
   /// Local error estimate of the s-stage step y0 -> y (f0 = F(y0), f1 = F(y)), as max_i |est_i| / (atol + rtol
   /// max(|y0_i|, |y_i|)): est = C_s [12 (y0 - y) + 6 h (f0 + f1)], the bracket = h^3 u_ttt + O(h^4) (the
@@ -50,6 +53,7 @@ class Rkl2Step {
   const Coefficients& coefficients(int s);
   EcSystem& sys_;
   double rate_, safety_;
+  bool precise_stages_ = false;
   std::map<int, Coefficients> cache_;
   std::vector<double> a_, b_, c_;
 };

@@ -54,15 +54,23 @@ class DiffusionSystem {
   void constrain(float* u);
   /// nu L U on local fields (eq. 30 / 34; the operator acts on the owned planes, LU's other entries untouched).
   void apply(const double* U, double* LU, double t);
+  /// The same with double transforms whatever the precision (`precision: float`: the evaluations that feed error
+  /// estimates and the cached forcing of the EC system).
+  void apply_double(const double* U, double* LU, double t);
+  /// The run's operator: double, or with `precision: float` (serial, linear) the float-transform operator.
   Operator& op();
+  /// The double operator (op() itself in double precision; a second operator with its own plans otherwise).
+  Operator& double_op();
   /// A new convolution of this decomposition (plans made now).
   std::unique_ptr<Convolution> convolution(bool lean = false) const;
   /// dV Re DFT(mu^N) in `conv`'s multiplier order, transformed with conv's own plans.
   std::vector<double> symbol(Convolution& conv) const;
   /// The same with a separate estimate plan (serial: kernel_symbol(); the symbol the operator and preconditioner use).
   std::vector<double> symbol() const;
-  /// Operator applies so far (apply()).
+  /// Operator applies so far (apply() and apply_double()).
   std::int64_t applies() const { return applies_; }
+  /// Of those, the applies with double transforms in a `precision: float` run (apply_double()).
+  std::int64_t double_applies() const { return double_applies_; }
   /// summary.json `step_cost`: the halo exchange's traffic (collective: sums over the ranks) and the time in transforms.
   nlohmann::json step_cost() const;
 
@@ -76,9 +84,9 @@ class DiffusionSystem {
   std::unique_ptr<Constraints> constraints_;
   std::unique_ptr<engine::Exchange> exchange_;
   std::optional<NodeFunction> source_;
-  std::unique_ptr<Operator> op_;
+  std::unique_ptr<Operator> op_, double_op_;
   double beta_ = 0;
-  std::int64_t omega_count_ = 0, applies_ = 0;
+  std::int64_t omega_count_ = 0, applies_ = 0, double_applies_ = 0;
 };
 
 /// The decomposition a spec runs on: serial for cpu/cuda, slabs for mpi (with the halo its constraint maps reach).
