@@ -122,9 +122,8 @@ class Bdf2Stepper final : public Stepper {
     if (!f0_valid_) sys_.rhs(x0.data(), t, f0_.data(), true);
     f0_valid_ = true;
     const int s = rk_->stages(h);
-    const double* y = rk_->take(x0.data(), f0_.data(), t, h, s);
+    const double* y = rk_->take(x0.data(), f0_.data(), t, h, s, xc_.data());  // Y_s written into xc_
     rk_->rhs_of_last(t + h, f1_.data());
-    std::copy(y, y + sys_.size(), xc_.begin());
     pending_h_ = h;
     return rk_->error_ratio(x0.data(), f0_.data(), y, f1_.data(), h, s, cfg_.rtol, cfg_.atol, cfg_.rms);
   }

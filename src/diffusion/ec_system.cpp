@@ -119,7 +119,9 @@ void EcSystem::jacobian(const double* x, double* y) {
 }
 
 PeriodicPreconditioner::PeriodicPreconditioner(DiffusionSystem& sys)
-    : sys_(sys), d_(sys.domain()), threads_(sys.threads()), nu_(sys.nu()) {
+    : sys_(sys), d_(sys.domain()), threads_(sys.threads()), nu_(sys.nu()),
+      serial_(sys.decomposition().name() == "serial" &&
+              std::int64_t(d_.omega.size() + d_.gamma.size() + d_.gap.size()) >= sys.local().nodes()) {
   if (sys.spec().precision == Precision::f32 && sys.decomposition().name() == "serial") {
     conv_f_ = make_serial_convolution<float>(sys.global(), threads_, sys.spec().planner, true);  // plans first
     buf_f_ = AlignedBufferF(sys.local().padded_size());
@@ -162,10 +164,24 @@ void PeriodicPreconditioner::set_shift(double a, double b) {
   if (conv_f_) mult_f_.assign(mult_.begin(), mult_.end());
 }
 
+template <class T>
+void PeriodicPreconditioner::zero_outside_omega(T* b) const {
+  // Serial: Omega, Gamma and Lambda cover every real node, and the r2c reads no padding column, so only the
+  // Gamma and Lambda nodes need zeros (the transform in place left other values there): 24 % of the nodes on the
+  // cube instead of a fill of the whole padded array.
+  for (const std::vector<std::int64_t>* list : {&d_.gamma, &d_.gap}) {
+    const std::int64_t n = std::int64_t(list->size());
+    const std::int64_t* idx = list->data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t q = 0; q < n; ++q) b[idx[q]] = T(0);
+  }
+}
+
 void PeriodicPreconditioner::apply(const double* v, double* z) {
   if (conv_f_) {
     float* b = buf_f_.data();
-    std::fill(b, b + sys_.local().padded_size(), 0.0f);
+    if (serial_) zero_outside_omega(b);
+    else std::fill(b, b + sys_.local().padded_size(), 0.0f);
     const std::int64_t n = std::int64_t(d_.omega.size());
     const std::int64_t* om = d_.omega.data();
 #pragma omp parallel for num_threads(threads_) schedule(static)
@@ -176,7 +192,8 @@ void PeriodicPreconditioner::apply(const double* v, double* z) {
     return;
   }
   double* b = buf_.data();
-  std::fill(b, b + sys_.local().padded_size(), 0.0);
+  if (serial_) zero_outside_omega(b);
+  else std::fill(b, b + sys_.local().padded_size(), 0.0);
   const std::int64_t n = std::int64_t(d_.omega.size());
   const std::int64_t* om = d_.omega.data();
 #pragma omp parallel for num_threads(threads_) schedule(static)

@@ -55,7 +55,7 @@ const std::vector<IntegratorInfo>& integrator_table() {
       {"cn", K::implicit, 0.0, false, false, false, false, host, "", 0, 5, 5,
        "Crank-Nicolson with a Rannacher start (order 2; GMRES with the periodic FFT preconditioner)",
        with_operator<make_crank_nicolson_stepper>},
-      {"bdf2", K::implicit, 0.0, true, false, false, false, host, "", 0, 7, 12,
+      {"bdf2", K::implicit, 0.0, true, false, false, false, host, "", 0, 7, 11,
        "variable-step BDF2 (order 2, L-stable; adaptive with an explicit RKL2 start)", with_operator<make_bdf2_stepper>},
       {"backward_euler", K::implicit, 0.0, false, false, false, false, host, "", 0, 5, 5,
        "backward Euler (order 1, L-stable)", with_operator<make_backward_euler_stepper>},

@@ -23,7 +23,7 @@ int rkl2_stages(double rate, double dt, double safety) {
 }
 
 Rkl2Step::Rkl2Step(EcSystem& sys, double rate, double safety) : sys_(sys), rate_(rate), safety_(safety) {
-  for (auto* v : {&a_, &b_, &c_}) v->resize(sys.size());
+  for (auto* v : {&a_, &b_}) v->resize(sys.size());
 }
 
 const Rkl2Step::Coefficients& Rkl2Step::coefficients(int s) {
@@ -53,21 +53,48 @@ const Rkl2Step::Coefficients& Rkl2Step::coefficients(int s) {
   return cache_.emplace(s, std::move(c)).first->second;
 }
 
-const double* Rkl2Step::take(const double* y0, const double* f0, double t, double h, int s) {
+namespace {
+
+struct StageCoefficients {
+  double mu, nu, c0, mtd, gtd;
+};
+
+// One RKL2 stage over Omega: Y_j = mu Y_{j-1} + nu Y_{j-2} + c0 Y_0 + mt h F(Y_{j-1}) + gt h F(Y_0), written to yj
+// and to the field U; F(Y_{j-1}) = LU (+ r) on the padded layout. InPlace: Y_{j-2} is yj itself (read first).
+template <bool InPlace, bool Source>
+void stage_pass(std::int64_t N, int th, const std::int64_t* om, double* U, const double* LU, const double* r,
+                const double* ym1, const double* ym2, double* yj, const double* y0, const double* f0,
+                const StageCoefficients& k) {
+  const double mu = k.mu, nv = k.nu, c0 = k.c0, mtd = k.mtd, gtd = k.gtd;
+#pragma omp parallel for num_threads(th) schedule(static)
+  for (std::int64_t i = 0; i < N; ++i) {
+    const std::int64_t p = om[i];
+    const double y2 = InPlace ? yj[i] : ym2[i];
+    const double F = Source ? LU[p] + r[p] : LU[p];
+    const double v = mu * ym1[i] + nv * y2 + c0 * y0[i] + mtd * F + gtd * f0[i];
+    yj[i] = v;
+    U[p] = v;
+  }
+}
+
+}  // namespace
+
+const double* Rkl2Step::take(const double* y0, const double* f0, double t, double h, int s, double* out) {
   const Coefficients& C = coefficients(s);
   const std::int64_t N = std::int64_t(sys_.size());
   const int th = sys_.threads();
   const std::int64_t* om = sys_.domain().omega.data();
   double* U = sys_.field();
-  // Y1 = Y0 + mu~_1 h F(Y0); a = Y_{j-2}, b = Y_{j-1}, c = Y_j.
-  double *ym2 = a_.data(), *ym1 = b_.data(), *yj = c_.data();
+  // Y1 = Y0 + mu~_1 h F(Y0) into b; then Y_j overwrites Y_{j-2} (read first at the same index), so two buffers
+  // rotate: m1 = Y_{j-1}, m2 = Y_{j-2} (null while Y_{j-2} is the caller's y0, when Y_2 goes to a).
+  double* m1 = b_.data();
+  double* m2 = nullptr;
   {
-    const double m1 = C.mt[1] * h;
+    const double m1h = C.mt[1] * h;
 #pragma omp parallel for num_threads(th) schedule(static)
     for (std::int64_t i = 0; i < N; ++i) {
-      ym2[i] = y0[i];
-      const double v = y0[i] + m1 * f0[i];
-      ym1[i] = v;
+      const double v = y0[i] + m1h * f0[i];
+      m1[i] = v;
       U[om[i]] = v;
     }
   }
@@ -77,29 +104,20 @@ const double* Rkl2Step::take(const double* y0, const double* f0, double t, doubl
     const double* r = sys_.source();
     const double mu = C.mu[std::size_t(j)], nv = C.nu[std::size_t(j)], c0 = 1.0 - mu - nv;
     const double mtd = C.mt[std::size_t(j)] * h, gtd = C.gt[std::size_t(j)] * h;
-    if (r) {
-#pragma omp parallel for num_threads(th) schedule(static)
-      for (std::int64_t i = 0; i < N; ++i) {
-        const std::int64_t p = om[i];
-        const double v = mu * ym1[i] + nv * ym2[i] + c0 * y0[i] + mtd * (LU[p] + r[p]) + gtd * f0[i];
-        yj[i] = v;
-        U[p] = v;
-      }
+    double* yj = j == s && out ? out : m2 ? m2 : a_.data();
+    const StageCoefficients k{mu, nv, c0, mtd, gtd};
+    if (m2 && yj == m2) {
+      if (r) stage_pass<true, true>(N, th, om, U, LU, r, m1, nullptr, yj, y0, f0, k);
+      else stage_pass<true, false>(N, th, om, U, LU, r, m1, nullptr, yj, y0, f0, k);
     } else {
-#pragma omp parallel for num_threads(th) schedule(static)
-      for (std::int64_t i = 0; i < N; ++i) {
-        const std::int64_t p = om[i];
-        const double v = mu * ym1[i] + nv * ym2[i] + c0 * y0[i] + mtd * LU[p] + gtd * f0[i];
-        yj[i] = v;
-        U[p] = v;
-      }
+      const double* ym2 = m2 ? m2 : y0;
+      if (r) stage_pass<false, true>(N, th, om, U, LU, r, m1, ym2, yj, y0, f0, k);
+      else stage_pass<false, false>(N, th, om, U, LU, r, m1, ym2, yj, y0, f0, k);
     }
-    double* tmp = ym2;
-    ym2 = ym1;
-    ym1 = yj;
-    yj = tmp;
+    m2 = m1;
+    m1 = yj;
   }
-  return ym1;
+  return m1;
 }
 
 void Rkl2Step::rhs_of_last(double t, double* f) {
@@ -145,6 +163,7 @@ class Rkl2Stepper final : public Stepper {
   Rkl2Stepper(DiffusionSystem& sys, const IntegratorConfig& cfg) : sys_(sys), cfg_(cfg), rk_(sys_, cfg.rate, cfg.safety) {
     s_ = std::max(rk_.stages(cfg.dt), cfg.stages);
     y0_.resize(sys_.size());
+    y1_.resize(sys_.size());
     f0_.resize(sys_.size());
     if (cfg.adaptive) f1_.resize(sys_.size());
     h_next_ = cfg.dt_initial > 0 ? cfg.dt_initial : std::min(cfg.dt, 1.0 / std::max(cfg.rate, 1e-300));
@@ -172,8 +191,8 @@ class Rkl2Stepper final : public Stepper {
     if (!cfg_.adaptive) {
       const int s = dt == cfg_.dt ? s_ : std::max(rk_.stages(dt), 2);
       sys_.rhs(y0_.data(), t, f0_.data());
-      const double* y = rk_.take(y0_.data(), f0_.data(), t, dt, s);  // c_s = 1
-      std::copy(y, y + sys_.size(), y0_.begin());
+      rk_.take(y0_.data(), f0_.data(), t, dt, s, y1_.data());  // c_s = 1
+      y0_.swap(y1_);
       stale_ = true;
       t = t + dt;
       return;
@@ -181,19 +200,18 @@ class Rkl2Stepper final : public Stepper {
     // Adaptive: F(y^{n+1}) of an accepted step is the next step's first stage (FSAL).
     if (!f0_valid_) sys_.rhs(y0_.data(), t, f0_.data(), true);
     f0_valid_ = true;
-    const std::size_t N = sys_.size();
     const double rem = dt;
     double h = std::min(h_next_, cfg_.dt);
     if (rem <= h * (1 + 1e-9)) h = rem;
     else if (rem < 1.5 * h) h = 0.5 * rem;
     while (true) {
       const int s = rk_.stages(h);
-      const double* y = rk_.take(y0_.data(), f0_.data(), t, h, s);
+      const double* y = rk_.take(y0_.data(), f0_.data(), t, h, s, y1_.data());
       rk_.rhs_of_last(t + h, f1_.data());
       const double err = rk_.error_ratio(y0_.data(), f0_.data(), y, f1_.data(), h, s, cfg_.rtol, cfg_.atol, cfg_.rms);
       const double fac = !std::isfinite(err) ? 0.1 : err > 0 ? 0.8 * std::pow(err, -1.0 / 3.0) : 2.0;
       if (err <= 1.0) {
-        std::copy(y, y + N, y0_.data());
+        y0_.swap(y1_);
         f0_.swap(f1_);
         t += h;
         stage_sum_ += s;
@@ -223,7 +241,7 @@ class Rkl2Stepper final : public Stepper {
   IntegratorConfig cfg_;
   Rkl2Step rk_;
   int s_ = 2;
-  std::vector<double> y0_, f0_, f1_;
+  std::vector<double> y0_, y1_, f0_, f1_;  // y1_: the step's result, swapped into y0_ when accepted
   bool f0_valid_ = false;  // adaptive: f0_ = F(y0_) at the start of the next step
   bool stale_ = false;     // u is behind y0_ until sync
   double h_next_ = 0;

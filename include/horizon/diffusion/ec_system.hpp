@@ -97,10 +97,13 @@ class PeriodicPreconditioner {
   void apply(const double* v, double* z);
 
  private:
+  template <class T>
+  void zero_outside_omega(T* b) const;
   DiffusionSystem& sys_;
   const Domain& d_;
   int threads_;
   double nu_, beta_;
+  bool serial_;
   std::vector<double> sym_, mult_, dk_;
   double dmin_ = 0;
   AlignedBuffer buf_;

@@ -32,9 +32,10 @@ class Rkl2Step {
   void set_precise_stages(bool on) { precise_stages_ = on; }
   /// Smallest stable stage count for a step h.
   int stages(double h) const { return rkl2_stages(rate_, h, safety_); }
-  /// Y_s of one step of size h with s stages from y0 at time t, f0 = F(y0, t); the pointer (an internal buffer)
-  /// stays valid until the next call. Y_s is also left in the system's field.
-  const double* take(const double* y0, const double* f0, double t, double h, int s);
+  /// Y_s of one step of size h with s stages from y0 at time t, f0 = F(y0, t); the pointer (an internal buffer, or
+  /// `out` when given: an |Omega| vector other than y0 and f0) stays valid until the next call. Y_s is also left in
+  /// the system's field.
+  const double* take(const double* y0, const double* f0, double t, double h, int s, double* out = nullptr);
   /// f <- F(Y_s, t) for the Y_s of the last take (one apply, no scatter; double transforms, as it feeds the error
   /// estimate).
   void rhs_of_last(double t, double* f);
@@ -55,7 +56,7 @@ class Rkl2Step {
   double rate_, safety_;
   bool precise_stages_ = false;
   std::map<int, Coefficients> cache_;
-  std::vector<double> a_, b_, c_;
+  std::vector<double> a_, b_;
 };
 
 /// RKL2 stepper: s stages, each one evaluation of F (one operator apply, i.e. one FFT pair for the linear kernel,

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Time to solution of the paper's 3D run (issue 17): the cube example at 128^3 from t = 0 to 1, each integrator and
+# precision with 1 and 2 threads, FFT pairs and wall time against accuracy (max probe difference at t = 0.05, 0.1, 0.2,
+# 0.5, 1 and |mean_u| at t = 1 against fixed-step RKL2 at dt 1e-3), forward Euler at the paper's dt (run to EULER_T,
+# its wall time extrapolated in steps to t = 1). Writes OUTDIR/table.md and OUTDIR/work_precision.png.
+# Usage: tools/bench_time_to_solution.sh [HORIZON] [OUTDIR]
+#   env: CELLS (128), THREADS ("1 2"), EULER_T (0.2), BASE=binary (an older horizon run side by side: adaptive bdf2,
+#        double), REF_RERUN=1 (redo the cached reference), QUICK=1 (2 threads only, no rkl2 rows)
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+H=${1:-$ROOT/build/default/horizon}
+OUT=${2:-$ROOT/out/bench/time-to-solution}
+CELLS=${CELLS:-128}
+THREADS=${THREADS:-1 2}
+EULER_T=${EULER_T:-0.2}
+[[ -n ${QUICK:-} ]] && THREADS=2
+PY=/usr/bin/python3
+D=$ROOT/examples/diffusion-3d-cube-cutout/deck.yaml
+C=(discretization.cells="[$CELLS,$CELLS,$CELLS]" reference=null output.fields=false output.slices=false output.every=0
+   output.checkpoint_every=0 time.t_final=1 -q --force)
+BDF=(time.integrator=bdf2 time.dt=0.05 time.rtol=5e-4 time.atol=5e-6)
+mkdir -p "$OUT"
+{
+  echo "binary: $H ($(stat -c %y "$H"))"
+  [[ -n ${BASE:-} ]] && echo "base: $BASE ($(stat -c %y "$BASE"))"
+  echo "host: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); start: $(date -u '+%F %T UTC'); $(uptime)"
+  echo "cells: $CELLS; threads: $THREADS; euler to t = $EULER_T"
+} > "$OUT/meta.txt"
+cat "$OUT/meta.txt"
+run() {  # NAME BINARY THREADS ARGS...
+  local name=$1 bin=$2 th=$3; shift 3
+  rm -rf "${OUT:?}/$name"
+  OMP_WAIT_POLICY=passive "$bin" run "$D" "${C[@]}" --threads "$th" "$@" --out "$OUT/$name"
+  echo "$name: $($PY -c "import json,sys;s=json.load(open(sys.argv[1]));print(round(s['wall_seconds'],2),'s')" "$OUT/$name/summary.json")  (load $(cut -d' ' -f1 /proc/loadavg))" | tee -a "$OUT/meta.txt"
+}
+if [[ ! -f $OUT/ref/summary.json || -n ${REF_RERUN:-} ]]; then
+  run ref "$H" 2 time.integrator=rkl2 time.dt=1e-3
+fi
+rm -rf "${OUT:?}"/run_*
+run run_euler_double_t2 "$H" 2 time.integrator=euler time.dt=5.5e-5 time.t_final="$EULER_T"
+for th in $THREADS; do
+  [[ -n ${BASE:-} ]] && run "run_base-bdf2_double_t$th" "$BASE" "$th" "${BDF[@]}"
+  run "run_bdf2_double_t$th" "$H" "$th" "${BDF[@]}"
+  run "run_bdf2_float_t$th" "$H" "$th" "${BDF[@]}" precision=float
+  [[ -z ${QUICK:-} ]] && run "run_rkl2_double_t$th" "$H" "$th" time.integrator=rkl2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
+done
+$PY "$ROOT/tools/bench_time_to_solution_report.py" "$OUT"

@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+"""Table and work-precision plot of tools/bench_time_to_solution.sh (issue 17): OUTDIR/table.md, work_precision.png."""
+import json
+import os
+import sys
+
+import numpy as np
+
+TIMES = (0.05, 0.1, 0.2, 0.5, 1.0)
+GOAL_PROBE, GOAL_MEAN = 3e-4, 1.5e-4  # issue 17's accuracy criterion
+
+
+def load(d):
+    s = json.load(open(os.path.join(d, "summary.json")))
+    a = np.genfromtxt(os.path.join(d, "probes.csv"), delimiter=",", names=True)
+    return s, a
+
+
+def main(out):
+    rs, ra = load(os.path.join(out, "ref"))
+    rows = []
+    for name in sorted(os.listdir(out)):
+        if not name.startswith("run_") or not os.path.isfile(os.path.join(out, name, "summary.json")):
+            continue
+        s, a = load(os.path.join(out, name))
+        parts = name[4:].split("_")  # run_<integrator>_<precision>_t<threads>
+        integ, prec, th = parts[0], parts[1], int(parts[2][1:])
+        t_end = float(a["t"][-1])
+        probes = [n for n in a.dtype.names if n not in ("step", "t")]
+        err = 0.0
+        for T in TIMES:
+            if T > t_end + 1e-12:
+                continue
+            for n in probes:
+                err = max(err, abs(np.interp(T, a["t"], a[n]) - np.interp(T, ra["t"], ra[n])))
+        sol = s.get("solver", {})
+        pairs = s.get("operator_applies", s["steps"]) + sol.get("krylov_iterations_total", 0) + sol.get("linear_solves", 0)
+        wall = s["wall_seconds"]
+        extrap = t_end < 1.0 - 1e-9
+        if extrap:  # Euler to EULER_T: wall and pairs extrapolated in steps to t = 1
+            f = 1.0 / t_end
+            wall, pairs = wall * f, int(round(pairs * f))
+        dmean = None if extrap else abs(s["mean_u"] - rs["mean_u"])
+        dbl = s.get("step_cost", {}).get("operator_applies_double")
+        rows.append(dict(name=name, integ=integ, prec=prec, th=th, steps=s["steps"], pairs=pairs, wall=wall, err=err,
+                         dmean=dmean, extrap=extrap, dbl=dbl, precision=s.get("precision", prec)))
+    euler = next((r for r in rows if r["integ"] == "euler"), None)
+    lines = ["| run | integrator | precision | threads | steps | FFT pairs | wall s | max probe diff | \\|Δ mean_u\\| | "
+             "goal accuracy? | vs Euler (2 thr) | notes |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (r["th"], r["wall"])):
+        ok = r["err"] <= GOAL_PROBE and (r["dmean"] is None or r["dmean"] <= GOAL_MEAN)
+        sp = f"{euler['wall'] / r['wall']:.1f}×" if euler else "—"
+        note = ""
+        if r["extrap"]:
+            note = "wall and pairs extrapolated in steps from the run to t_final < 1"
+        elif r["prec"] == "float" and r["dbl"] is not None:
+            note = f"{r['dbl']} of the operator applies in double (explicit start, forcing)"
+        label = "base" if r["integ"].startswith("base-") else "this tree"
+        dm = "—" if r["dmean"] is None else f"{r['dmean']:.1e}"
+        lines.append(f"| {label} | {r['integ'].replace('base-', '')} | {r['prec']} | {r['th']} | {r['steps']} | "
+                     f"{r['pairs']} | {r['wall']:.2f} | {r['err']:.2e} | {dm} | {'yes' if ok else 'no'} | {sp} | {note} |")
+    open(os.path.join(out, "table.md"), "w").write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for r in rows:
+        m = "o" if r["th"] == 1 else "s"
+        c = {"euler": "k", "bdf2": "C0", "rkl2": "C2", "base-bdf2": "C3"}.get(r["integ"], "C4")
+        ax.loglog(r["wall"], r["err"], m, color=c, mfc="none" if r["prec"] == "float" else c, ms=8)
+        ax.annotate(f"{r['integ']} {r['prec']} {r['th']}t", (r["wall"], r["err"]), fontsize=7, xytext=(4, 3),
+                    textcoords="offset points")
+    ax.axhline(GOAL_PROBE, ls=":", color="gray")
+    ax.axvline(3.0, ls=":", color="gray")
+    ax.set_xlabel("wall time, s (time loop)")
+    ax.set_ylabel("max probe difference vs RKL2 dt 1e-3")
+    ax.set_title("3D cube 128³, t = 0 → 1: work–precision (filled: double, open: float)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "work_precision.png"), dpi=120)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "out/bench/time-to-solution")
