@@ -19,7 +19,8 @@ DEB_PACKAGES_FUZZ := clang libclang-rt-14-dev libomp-dev
 # The ParaView check of the 1D/2D/3D XDMF output (tests/cli/paraview_xdmf.sh, tools/paraview_check.py): pvpython, Xvfb.
 DEB_PACKAGES_VIS := paraview xvfb
 
-.PHONY: all deps deps-mpi deps-fuzz deps-vis build demo test test-all bench bench-corrosion bench-mechanics bench-python clean
+.PHONY: all deps deps-mpi deps-fuzz deps-vis build demo test test-all bench bench-corrosion bench-mechanics bench-python \
+  bench-time-to-solution clean
 
 all: build
 
@@ -100,6 +101,7 @@ bench: deps
 	    --horizon $(HORIZON) --out $(BENCH_OUT) >/dev/null || exit 1; fi
 	$(PYTHON) tools/bench_report.py $(BENCH_OUT) >/dev/null
 	$(MAKE) --no-print-directory bench-mechanics
+	$(MAKE) --no-print-directory bench-time-to-solution
 	@echo "bench: results in $(BENCH_OUT)/ (markdown: $(BENCH_OUT)/benchmarks.md)"
 
 # The corrosion step against the raw FFT pairs of its grid, side by side (docs/benchmarks.md, issue 15), with 1 and 2
@@ -117,6 +119,12 @@ bench-corrosion: deps
 	  $(PYTHON) -c "import json,sys; s=json.load(open('$(BENCH_OUT)/corrosion-'+sys.argv[1]+'/summary.json')); \
 	    print(sys.argv[1], s['steps'], 'steps', round(s['wall_seconds'], 1), 's', s['solver'])" $$e; done; fi
 	@echo "bench-corrosion: results in $(BENCH_OUT)/corrosion_*"
+# Issue 17: the 3D cube at 128^3 to t = 1, adaptive BDF2/RKL2 in double and float with 1 and 2 threads against
+# forward Euler, FFT pairs, wall time and accuracy; table.md and work_precision.png (docs/benchmarks.md). About 4
+# minutes (plus 1 for the cached reference); BASE=binary adds an older build side by side.
+bench-time-to-solution: build
+	BASE=$(BASE) tools/bench_time_to_solution.sh $(HORIZON) $(BENCH_OUT)/time-to-solution
+
 # Mechanics: the glass-branching step (demo grid; FULL=1 also the authors' 510 x 210 x 20 grid and its 660-step run),
 # 1 and 2 threads, with and without fracture: s/step against the seconds of its FFTs (docs/benchmarks.md).
 bench-mechanics: build

@@ -6,6 +6,9 @@
 # Usage: tools/bench_time_to_solution.sh [HORIZON] [OUTDIR]
 #   env: CELLS (128), THREADS ("1 2"), EULER_T (0.2), BASE=binary (an older horizon run side by side: adaptive bdf2,
 #        double), REF_RERUN=1 (redo the cached reference), QUICK=1 (2 threads only, no rkl2 rows)
+# Rows: adaptive BDF2 (rtol 5e-4, atol 5e-6: the best deck setting), double and float, and adaptive RKL2 (rtol 1e-3)
+# per thread count; BDF2 at rtol 2e-4, 1e-3, 2e-3 (double, float) with the last thread count for the curves.
+# About 4 minutes at 128^3 on the 2-core machine (plus 1 for the reference on the first run).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 H=${1:-$ROOT/build/default/horizon}
@@ -19,6 +22,7 @@ D=$ROOT/examples/diffusion-3d-cube-cutout/deck.yaml
 C=(discretization.cells="[$CELLS,$CELLS,$CELLS]" reference=null output.fields=false output.slices=false output.every=0
    output.checkpoint_every=0 time.t_final=1 -q --force)
 BDF=(time.integrator=bdf2 time.dt=0.05 time.rtol=5e-4 time.atol=5e-6)
+bdf_tol() { echo time.integrator=bdf2 time.dt=0.05 time.rtol="$1" time.atol="$($PY -c "print('%g' % ($1 / 100))")"; }
 mkdir -p "$OUT"
 {
   echo "binary: $H ($(stat -c %y "$H"))"
@@ -43,5 +47,12 @@ for th in $THREADS; do
   run "run_bdf2_double_t$th" "$H" "$th" "${BDF[@]}"
   run "run_bdf2_float_t$th" "$H" "$th" "${BDF[@]}" precision=float
   [[ -z ${QUICK:-} ]] && run "run_rkl2_double_t$th" "$H" "$th" time.integrator=rkl2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
+done
+# The work-precision curves: adaptive BDF2 at other tolerances, double and float, with the last thread count.
+for r in 2e-4 1e-3 2e-3; do
+  for p in double float; do
+    # shellcheck disable=SC2046
+    run "run_bdf2_${p}_t${th}_r$r" "$H" "$th" $(bdf_tol "$r") precision="$p"
+  done
 done
 $PY "$ROOT/tools/bench_time_to_solution_report.py" "$OUT"

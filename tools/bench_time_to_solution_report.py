@@ -23,8 +23,9 @@ def main(out):
         if not name.startswith("run_") or not os.path.isfile(os.path.join(out, name, "summary.json")):
             continue
         s, a = load(os.path.join(out, name))
-        parts = name[4:].split("_")  # run_<integrator>_<precision>_t<threads>
+        parts = name[4:].split("_")  # run_<integrator>_<precision>_t<threads>[_r<rtol>]
         integ, prec, th = parts[0], parts[1], int(parts[2][1:])
+        rtol = parts[3][1:] if len(parts) > 3 else ("5e-4" if integ.endswith("bdf2") else "1e-3" if integ == "rkl2" else "—")
         t_end = float(a["t"][-1])
         probes = [n for n in a.dtype.names if n not in ("step", "t")]
         err = 0.0
@@ -43,10 +44,10 @@ def main(out):
         dmean = None if extrap else abs(s["mean_u"] - rs["mean_u"])
         dbl = s.get("step_cost", {}).get("operator_applies_double")
         rows.append(dict(name=name, integ=integ, prec=prec, th=th, steps=s["steps"], pairs=pairs, wall=wall, err=err,
-                         dmean=dmean, extrap=extrap, dbl=dbl, precision=s.get("precision", prec)))
+                         dmean=dmean, extrap=extrap, dbl=dbl, rtol=rtol))
     euler = next((r for r in rows if r["integ"] == "euler"), None)
-    lines = ["| run | integrator | precision | threads | steps | FFT pairs | wall s | max probe diff | \\|Δ mean_u\\| | "
-             "goal accuracy? | vs Euler (2 thr) | notes |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| run | integrator | rtol | precision | threads | steps | FFT pairs | wall s | max probe diff | \\|Δ mean_u\\| | "
+             "goal accuracy? | vs Euler (2 thr) | notes |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(rows, key=lambda r: (r["th"], r["wall"])):
         ok = r["err"] <= GOAL_PROBE and (r["dmean"] is None or r["dmean"] <= GOAL_MEAN)
         sp = f"{euler['wall'] / r['wall']:.1f}×" if euler else "—"
@@ -57,7 +58,7 @@ def main(out):
             note = f"{r['dbl']} of the operator applies in double (explicit start, forcing)"
         label = "base" if r["integ"].startswith("base-") else "this tree"
         dm = "—" if r["dmean"] is None else f"{r['dmean']:.1e}"
-        lines.append(f"| {label} | {r['integ'].replace('base-', '')} | {r['prec']} | {r['th']} | {r['steps']} | "
+        lines.append(f"| {label} | {r['integ'].replace('base-', '')} | {r['rtol']} | {r['prec']} | {r['th']} | {r['steps']} | "
                      f"{r['pairs']} | {r['wall']:.2f} | {r['err']:.2e} | {dm} | {'yes' if ok else 'no'} | {sp} | {note} |")
     open(os.path.join(out, "table.md"), "w").write("\n".join(lines) + "\n")
     print("\n".join(lines))
@@ -68,17 +69,22 @@ def main(out):
     except ImportError:
         return
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    series = {}
     for r in rows:
-        m = "o" if r["th"] == 1 else "s"
-        c = {"euler": "k", "bdf2": "C0", "rkl2": "C2", "base-bdf2": "C3"}.get(r["integ"], "C4")
-        ax.loglog(r["wall"], r["err"], m, color=c, mfc="none" if r["prec"] == "float" else c, ms=8)
-        ax.annotate(f"{r['integ']} {r['prec']} {r['th']}t", (r["wall"], r["err"]), fontsize=7, xytext=(4, 3),
-                    textcoords="offset points")
+        series.setdefault((r["integ"], r["prec"], r["th"]), []).append(r)
+    for (integ, prec, th), rs in sorted(series.items()):
+        rs.sort(key=lambda r: r["wall"])
+        c = {"euler": "k", "bdf2": "C0", "rkl2": "C2", "base-bdf2": "C3"}.get(integ, "C4")
+        ls = "-" if th == 2 else "--"
+        ax.loglog([r["wall"] for r in rs], [r["err"] for r in rs], ls, marker="o" if prec == "double" else "s",
+                  color=c, mfc=c if prec == "double" else "none", ms=7,
+                  label=f"{integ.replace('base-', 'base ')} {prec}, {th} thread{'s' if th > 1 else ''}")
     ax.axhline(GOAL_PROBE, ls=":", color="gray")
     ax.axvline(3.0, ls=":", color="gray")
     ax.set_xlabel("wall time, s (time loop)")
     ax.set_ylabel("max probe difference vs RKL2 dt 1e-3")
-    ax.set_title("3D cube 128³, t = 0 → 1: work–precision (filled: double, open: float)", fontsize=9)
+    ax.set_title("3D cube 128³, t = 0 → 1 (dotted: issue 17's 3e-4 and 3 s)", fontsize=9)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "work_precision.png"), dpi=120)
 

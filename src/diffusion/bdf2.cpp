@@ -150,10 +150,10 @@ class Bdf2Stepper final : public Stepper {
     const double* F = f_.data();
     const double bh = b0 * h;
     if (bdf2) {
-#pragma omp simd
+#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static)
       for (std::size_t i = 0; i < n; ++i) R[i] = a1 * X0[i] + bh * F[i] - a2 * X1[i];
     } else {
-#pragma omp simd
+#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static)
       for (std::size_t i = 0; i < n; ++i) R[i] = a1 * X0[i] + bh * F[i];
     }
     // Predictor (initial guess and error estimate).
@@ -165,18 +165,18 @@ class Bdf2Stepper final : public Stepper {
       const double l0 = (s - s1) * (s - s2) / ((s0 - s1) * (s0 - s2));
       const double l1 = (s - s0) * (s - s2) / ((s1 - s0) * (s1 - s2));
       const double l2 = (s - s0) * (s - s1) / ((s2 - s0) * (s2 - s1));
-#pragma omp simd
+#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static)
       for (std::size_t i = 0; i < n; ++i) P[i] = l0 * X0[i] + l1 * X1[i] + l2 * X2[i];
       const double dc = b0 * h * h * (h + h1), dp = h * (h + h1) * (h + h1 + h2);
       cp = dc / (dc + dp);
     } else if (hist_.size() == 2) {
       const double w = h / hs_[0];
-#pragma omp simd
+#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static)
       for (std::size_t i = 0; i < n; ++i) P[i] = X0[i] + w * (X0[i] - X1[i]);
       cp = bdf2 ? 0.0 : h / (2 * h + hs_[0]);  // BE with the linear predictor (fixed-step BDF2: no estimate)
     } else {
       sys_.rhs(X0, t, f_.data());
-#pragma omp simd
+#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static)
       for (std::size_t i = 0; i < n; ++i) P[i] = X0[i] + h * F[i];
       cp = 0.5;
     }
@@ -191,7 +191,7 @@ class Bdf2Stepper final : public Stepper {
     double err = 0, sq = 0;
     const double* C = xc_.data();
     const double atol = cfg_.atol, rtol = cfg_.rtol;
-#pragma omp simd reduction(max : err) reduction(+ : sq)
+#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static) reduction(max : err) reduction(+ : sq)
     for (std::size_t i = 0; i < n; ++i) {
       const double sc = atol + rtol * std::max(std::abs(C[i]), std::abs(X0[i]));
       const double r = std::abs(cp * (C[i] - P[i])) / sc;
