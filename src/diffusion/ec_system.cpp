@@ -177,31 +177,24 @@ void PeriodicPreconditioner::zero_outside_omega(T* b) const {
   }
 }
 
-void PeriodicPreconditioner::apply(const double* v, double* z) {
-  if (conv_f_) {
-    float* b = buf_f_.data();
-    if (serial_) zero_outside_omega(b);
-    else std::fill(b, b + sys_.local().padded_size(), 0.0f);
-    const std::int64_t n = std::int64_t(d_.omega.size());
-    const std::int64_t* om = d_.omega.data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) b[om[q]] = float(v[q]);
-    conv_f_->convolve(b, b, mult_f_.data());
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) z[q] = double(b[om[q]]);
-    return;
-  }
-  double* b = buf_.data();
+template <class T>
+void PeriodicPreconditioner::apply_on(T* b, engine::BasicConvolution<T>& conv, const T* mult, const double* v,
+                                      double* z) {
   if (serial_) zero_outside_omega(b);
-  else std::fill(b, b + sys_.local().padded_size(), 0.0);
+  else std::fill(b, b + sys_.local().padded_size(), T(0));
   const std::int64_t n = std::int64_t(d_.omega.size());
   const std::int64_t* om = d_.omega.data();
 #pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) b[om[q]] = v[q];
+  for (std::int64_t q = 0; q < n; ++q) b[om[q]] = T(v[q]);
   const std::int64_t off = sys_.offset();
-  conv_->convolve(b + off, b + off, mult_.data());
+  conv.convolve(b + off, b + off, mult);
 #pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) z[q] = b[om[q]];
+  for (std::int64_t q = 0; q < n; ++q) z[q] = double(b[om[q]]);
+}
+
+void PeriodicPreconditioner::apply(const double* v, double* z) {
+  if (conv_f_) apply_on(buf_f_.data(), *conv_f_, mult_f_.data(), v, z);
+  else apply_on(buf_.data(), *conv_, mult_.data(), v, z);
 }
 
 }  // namespace horizon::diffusion

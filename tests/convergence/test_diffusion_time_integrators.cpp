@@ -76,8 +76,8 @@ std::string deck2dnl(const std::string& integ, double dt, double t_final) {
          "output: {dir: " + scratch() + ", fields: false}\n";
 }
 
-nlohmann::json run(const std::string& text) {
-  auto p = horizon::registry::make_problem(horizon::Deck::from_string(text));
+nlohmann::json run(const horizon::Deck& deck) {
+  auto p = horizon::registry::make_problem(deck);
   std::filesystem::remove_all(scratch());
   horizon::OutputDir out(p->output_dir(), true);
   horizon::RunOptions o;
@@ -85,6 +85,8 @@ nlohmann::json run(const std::string& text) {
   o.threads = 1;
   return p->run(out, o);
 }
+
+nlohmann::json run(const std::string& text) { return run(horizon::Deck::from_string(text)); }
 
 double probe_diff(const nlohmann::json& a, const nlohmann::json& b) {
   double d = 0;
@@ -211,13 +213,7 @@ nlohmann::json run_cube(std::vector<std::string> ov) {
   std::string text, line;
   while (std::getline(in, line))
     if (line.rfind("reference:", 0) != 0) text += line + "\n";
-  auto p = horizon::registry::make_problem(horizon::Deck::from_string(text, "<cube>", ov));
-  std::filesystem::remove_all(scratch());
-  horizon::OutputDir out(p->output_dir(), true);
-  horizon::RunOptions o;
-  o.quiet = true;
-  o.threads = 1;
-  return p->run(out, o);
+  return run(horizon::Deck::from_string(text, "<cube>", ov));
 }
 }  // namespace
 

@@ -99,6 +99,8 @@ class PeriodicPreconditioner {
  private:
   template <class T>
   void zero_outside_omega(T* b) const;
+  template <class T>
+  void apply_on(T* b, engine::BasicConvolution<T>& conv, const T* mult, const double* v, double* z);
   DiffusionSystem& sys_;
   const Domain& d_;
   int threads_;
