@@ -71,9 +71,10 @@ test: build
 test-all: build
 	OMP_WAIT_POLICY=passive ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)
 
-# Micro (Google Benchmark) and macro (`horizon bench`, the 3D cube run) benchmarks; about 5-8 minutes on an idle
-# 2-core machine. Everything lands in $(BENCH_OUT)/, and $(BENCH_OUT)/benchmarks.md is ready to paste into
-# docs/benchmarks.md. FULL=1 also runs the cube to t = 1 (18,182 steps) in double and float.
+# Micro (Google Benchmark) and macro (`horizon bench`, the 3D cube run) benchmarks, then bench-mechanics and
+# bench-time-to-solution; about 12-15 minutes on an idle 2-core machine. Everything lands in $(BENCH_OUT)/, and
+# $(BENCH_OUT)/benchmarks.md is ready to paste into docs/benchmarks.md. FULL=1 also runs the cube to t = 1 (18,182
+# steps) in double and float, and the mechanics example at the authors' grid.
 BENCH_OUT ?= out/bench
 bench: deps
 	cmake --preset $(PRESET) -DHORIZON_BUILD_BENCH=ON >/dev/null
