@@ -10,7 +10,7 @@ namespace horizon::diffusion {
 EcSystem::EcSystem(DiffusionSystem& sys) : sys_(sys), d_(sys.domain()), threads_(sys.threads()) {
   const std::int64_t n = sys.local().padded_size();
   U_ = AlignedBuffer(n);
-  in_place_ = sys.decomposition().name() == "serial" && !sys.spec().direct && !sys.spec().nonlinear;
+  in_place_ = sys.serial_linear_fft();
   if (!in_place_) LU_ = AlignedBuffer(n);
   r_ = AlignedBuffer(n);
   g0_ = AlignedBuffer(n);
@@ -122,7 +122,7 @@ PeriodicPreconditioner::PeriodicPreconditioner(DiffusionSystem& sys)
     : sys_(sys), d_(sys.domain()), threads_(sys.threads()), nu_(sys.nu()),
       serial_(sys.decomposition().name() == "serial" &&
               std::int64_t(d_.omega.size() + d_.gamma.size() + d_.gap.size()) >= sys.local().nodes()) {
-  if (sys.spec().precision == Precision::f32 && sys.decomposition().name() == "serial") {
+  if (sys.float_transforms()) {
     conv_f_ = make_serial_convolution<float>(sys.global(), threads_, sys.spec().planner, true);  // plans first
     buf_f_ = AlignedBufferF(sys.local().padded_size());
   } else {

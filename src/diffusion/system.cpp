@@ -75,7 +75,7 @@ Operator& DiffusionSystem::op() {
     if (s.direct) {
       if (decomp_->name() != "serial") throw RuntimeError("the direct operator is serial only");
       op_ = make_direct_operator(global(), s.kernel, s.nu, s.nonlinear, threads_);
-    } else if (decomp_->name() == "serial" && s.precision == Precision::f32 && !s.nonlinear) {
+    } else if (float_transforms()) {
       op_ = make_float_fft_operator(global(), s.kernel, s.nu, threads_, s.planner);
     } else if (decomp_->name() == "serial") {
       op_ = make_fft_operator(global(), s.kernel, s.nu, s.nonlinear, threads_, s.planner);
@@ -88,23 +88,23 @@ Operator& DiffusionSystem::op() {
   return *op_;
 }
 
-void DiffusionSystem::apply(const double* U, double* LU, double t) {
+void DiffusionSystem::apply_with(Operator& o, const double* U, double* LU, double t) {
   const std::int64_t off = offset();
-  op().apply(U + off, LU + off, t);
+  o.apply(U + off, LU + off, t);
   ++applies_;
 }
 
+void DiffusionSystem::apply(const double* U, double* LU, double t) { apply_with(op(), U, LU, t); }
+
 Operator& DiffusionSystem::double_op() {
   Operator& o = op();
-  if (spec_.precision != Precision::f32 || spec_.nonlinear || spec_.direct || decomp_->name() != "serial") return o;
+  if (!float_transforms()) return o;
   if (!double_op_) double_op_ = make_fft_operator(global(), spec_.kernel, spec_.nu, std::nullopt, threads_, spec_.planner);
   return *double_op_;
 }
 
 void DiffusionSystem::apply_double(const double* U, double* LU, double t) {
-  const std::int64_t off = offset();
-  double_op().apply(U + off, LU + off, t);
-  ++applies_;
+  apply_with(double_op(), U, LU, t);
   ++double_applies_;
 }
 
@@ -117,7 +117,7 @@ nlohmann::json DiffusionSystem::step_cost() const {
           {"halo_exchanges", v[1] / ranks},
           {"halo_seconds_max", reduction().max(h.value("halo_seconds", 0.0))},
           {"operator_applies", applies_},
-          {"operator_applies_double", spec_.precision == Precision::f32 ? double_applies_ : applies_}};
+          {"operator_applies_double", float_transforms() ? double_applies_ : applies_}};
 }
 
 std::unique_ptr<engine::Decomposition> make_decomposition(const DiffusionSpec& spec) {

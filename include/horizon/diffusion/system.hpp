@@ -59,8 +59,12 @@ class DiffusionSystem {
   void apply_double(const double* U, double* LU, double t);
   /// The run's operator: double, or with `precision: float` (serial, linear) the float-transform operator.
   Operator& op();
-  /// The double operator (op() itself in double precision; a second operator with its own plans otherwise).
+  /// The double operator (op() itself unless float_transforms(); a second operator with its own plans then).
   Operator& double_op();
+  /// The linear FFT operator on the serial decomposition (the EC system then transforms its field in place).
+  bool serial_linear_fft() const { return decomp_->name() == "serial" && !spec_.direct && !spec_.nonlinear; }
+  /// `precision: float` on a serial linear FFT operator: op() and the periodic preconditioner transform in float.
+  bool float_transforms() const { return spec_.precision == Precision::f32 && serial_linear_fft(); }
   /// A new convolution of this decomposition (plans made now).
   std::unique_ptr<Convolution> convolution(bool lean = false) const;
   /// dV Re DFT(mu^N) in `conv`'s multiplier order, transformed with conv's own plans.
@@ -76,6 +80,7 @@ class DiffusionSystem {
 
  private:
   void sample(double* owned_padded) const;
+  void apply_with(Operator& o, const double* U, double* LU, double t);
 
   const DiffusionSpec& spec_;
   std::unique_ptr<engine::Decomposition> decomp_;
