@@ -5,7 +5,8 @@
 # its wall time extrapolated in steps to t = 1). Writes OUTDIR/table.md and OUTDIR/work_precision.png.
 # Usage: tools/bench_time_to_solution.sh [HORIZON] [OUTDIR]
 #   env: CELLS (128), THREADS ("1 2"), EULER_T (0.2), BASE=binary (an older horizon run side by side: adaptive bdf2,
-#        double), REF_RERUN=1 (redo the cached reference), QUICK=1 (2 threads only, no rkl2 rows)
+#        double), REF_RERUN=1 (redo the cached reference), QUICK=1 (2 threads only, no rkl2 rows), EXACT_REF=1 (also
+#        an exact-in-time reference by the exponential integrator: a "vs exact" column and the reference's own error)
 # Rows: adaptive BDF2 (rtol 5e-4, atol 5e-6: the best deck setting), double and float, and adaptive RKL2 (rtol 1e-3)
 # per thread count; BDF2 at rtol 2e-4, 1e-3, 2e-3 (double, float) with the last thread count for the curves.
 # About 4 minutes at 128^3 on the 2-core machine (plus 1 for the reference on the first run).
@@ -39,6 +40,10 @@ run() {  # NAME BINARY THREADS ARGS...
 }
 if [[ ! -f $OUT/ref/summary.json || -n ${REF_RERUN:-} ]]; then
   run ref "$H" 2 time.integrator=rkl2 time.dt=1e-3
+fi
+# EXACT_REF=1: the exponential integrator (exact in time to its CF error 1.2e-8 and solver.tol), about 140 s at 128^3.
+if [[ -n ${EXACT_REF:-} && ( ! -f $OUT/exact/summary.json || -n ${REF_RERUN:-} ) ]]; then
+  run exact "$H" 2 time.integrator=exponential time.dt=0.05 time.rational_degree=8 solver.tol=1e-9
 fi
 rm -rf "${OUT:?}"/run_*
 run run_euler_double_t2 "$H" 2 time.integrator=euler time.dt=5.5e-5 time.t_final="$EULER_T"

@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Table and work-precision plot of tools/bench_time_to_solution.sh (issue 17): OUTDIR/table.md, work_precision.png."""
+"""Table and work-precision plot of tools/bench_time_to_solution.sh (issue 17): OUTDIR/table.md, work_precision.png.
+With OUTDIR/exact (EXACT_REF=1: the exponential integrator, exact in time to ~1e-8) a column against it and a line on
+the RKL2 reference's own time error."""
 import json
 import os
 import sys
@@ -16,8 +18,22 @@ def load(d):
     return s, a
 
 
+def probe_error(a, ra, t_end=1.0):
+    """max over TIMES <= t_end and probes of |a - ra| (both interpolated in t)."""
+    probes = [n for n in a.dtype.names if n not in ("step", "t")]
+    err = 0.0
+    for T in TIMES:
+        if T > t_end + 1e-12:
+            continue
+        for n in probes:
+            err = max(err, abs(np.interp(T, a["t"], a[n]) - np.interp(T, ra["t"], ra[n])))
+    return err
+
+
 def main(out):
     rs, ra = load(os.path.join(out, "ref"))
+    exact = os.path.isfile(os.path.join(out, "exact", "summary.json"))
+    es, ea = load(os.path.join(out, "exact")) if exact else (None, None)
     rows = []
     for name in sorted(os.listdir(out)):
         if not name.startswith("run_") or not os.path.isfile(os.path.join(out, name, "summary.json")):
@@ -27,13 +43,8 @@ def main(out):
         integ, prec, th = parts[0], parts[1], int(parts[2][1:])
         rtol = parts[3][1:] if len(parts) > 3 else ("5e-4" if integ.endswith("bdf2") else "1e-3" if integ == "rkl2" else "—")
         t_end = float(a["t"][-1])
-        probes = [n for n in a.dtype.names if n not in ("step", "t")]
-        err = 0.0
-        for T in TIMES:
-            if T > t_end + 1e-12:
-                continue
-            for n in probes:
-                err = max(err, abs(np.interp(T, a["t"], a[n]) - np.interp(T, ra["t"], ra[n])))
+        err = probe_error(a, ra, t_end)
+        err_exact = probe_error(a, ea, t_end) if exact else None
         sol = s.get("solver", {})
         pairs = s.get("operator_applies", s["steps"]) + sol.get("krylov_iterations_total", 0) + sol.get("linear_solves", 0)
         wall = s["wall_seconds"]
@@ -44,10 +55,10 @@ def main(out):
         dmean = None if extrap else abs(s["mean_u"] - rs["mean_u"])
         dbl = s.get("step_cost", {}).get("operator_applies_double")
         rows.append(dict(name=name, integ=integ, prec=prec, th=th, steps=s["steps"], pairs=pairs, wall=wall, err=err,
-                         dmean=dmean, extrap=extrap, dbl=dbl, rtol=rtol))
+                         dmean=dmean, extrap=extrap, dbl=dbl, rtol=rtol, err_exact=err_exact))
     euler = next((r for r in rows if r["integ"] == "euler"), None)
     lines = ["| run | integrator | rtol | precision | threads | steps | FFT pairs | wall s | max probe diff | \\|Δ mean_u\\| | "
-             "goal accuracy? | vs Euler (2 thr) | notes |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "goal accuracy? | vs Euler (2 thr) | vs exact | notes |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(rows, key=lambda r: (r["th"], r["wall"])):
         ok = r["err"] <= GOAL_PROBE and (r["dmean"] is None or r["dmean"] <= GOAL_MEAN)
         sp = f"{euler['wall'] / r['wall']:.1f}×" if euler else "—"
@@ -59,7 +70,13 @@ def main(out):
         label = "base" if r["integ"].startswith("base-") else "this tree"
         dm = "—" if r["dmean"] is None else f"{r['dmean']:.1e}"
         lines.append(f"| {label} | {r['integ'].replace('base-', '')} | {r['rtol']} | {r['prec']} | {r['th']} | {r['steps']} | "
-                     f"{r['pairs']} | {r['wall']:.2f} | {r['err']:.2e} | {dm} | {'yes' if ok else 'no'} | {sp} | {note} |")
+                     f"{r['pairs']} | {r['wall']:.2f} | {r['err']:.2e} | {dm} | {'yes' if ok else 'no'} | {sp} | "
+                     f"{'—' if r['err_exact'] is None else format(r['err_exact'], '.2e')} | {note} |")
+    if exact:
+        lines += ["", f"Reference (RKL2 dt 1e-3, {rs['wall_seconds']:.1f} s) against the exponential integrator "
+                  f"(degree {es['solver']['rational_degree']}, GMRES residual ≤ {es['solver']['krylov_max_relative_residual']:.1e}, "
+                  f"{es['wall_seconds']:.1f} s): max probe difference {probe_error(ra, ea):.2e}, "
+                  f"|Δ mean_u| {abs(rs['mean_u'] - es['mean_u']):.1e}."]
     open(os.path.join(out, "table.md"), "w").write("\n".join(lines) + "\n")
     print("\n".join(lines))
     try:

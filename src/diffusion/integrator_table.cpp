@@ -4,6 +4,7 @@
 
 #include "horizon/diffusion/bdf2.hpp"
 #include "horizon/diffusion/explicit_stepper.hpp"
+#include "horizon/diffusion/exponential.hpp"
 #include "horizon/diffusion/implicit.hpp"
 #include "horizon/diffusion/rkl2.hpp"
 #include "horizon/diffusion/steady.hpp"
@@ -59,6 +60,10 @@ const std::vector<IntegratorInfo>& integrator_table() {
        "variable-step BDF2 (order 2, L-stable; adaptive with an explicit RKL2 start)", with_operator<make_bdf2_stepper>},
       {"backward_euler", K::implicit, 0.0, false, false, false, false, host, "", 0, 5, 5,
        "backward Euler (order 1, L-stable)", with_operator<make_backward_euler_stepper>},
+      {"exponential", K::implicit, 0.0, false, false, false, false, host, "", 0, 13, 13,
+       "exact in time for time-independent data: exp(dt J) by a CF rational approximation (time.rational_degree n, "
+       "error ~9.3^-n; n/2 complex GMRES solves per step)",
+       with_operator<make_exponential_stepper>},
       {"steady", K::steady, 0.0, false, false, false, false, host, "", 0, 4, 4,
        "the steady state nu L u + r = 0 by one preconditioned GMRES solve (time.mode: steady)",
        with_operator<make_steady_stepper>},
@@ -90,6 +95,7 @@ IntegratorConfig integrator_config(const DiffusionSpec& s) {
   c.rate = s.time.rate;
   c.safety = s.time.safety;
   c.stages = s.time.stages;
+  c.rational_degree = s.time.rational_degree;
   c.adaptive = s.time.adaptive;
   c.rtol = s.time.rtol;
   c.atol = s.time.atol;

@@ -124,7 +124,13 @@ int add_stepper_buffers(const MemoryModel& m, preflight::MemoryEstimate& loop, d
       loop.add("EC system (U = L U in place, r, g0; cached forcing)", 3 * pad + 8 * O);
     else
       loop.add("EC system (U, L U, r, g0; cached forcing)", 4 * pad + 8 * O);
-    if (implicit) {
+    const bool expo = m.integrator == "exponential";
+    if (expo) {  // two spectra (the in-place real arrays serially), eigenvalues; with MPI two field arrays
+      loop.add("complex-shift preconditioner (two spectra, eigenvalues)",
+               2 * std::max(2 * spec, pad) + spec + (m.serial ? 0.0 : 2 * pad));
+      ctor_extra = std::max(ctor_extra, symbol);
+      ++plans;
+    } else if (implicit) {
       if (m.f32)
         loop.add("periodic preconditioner, float transforms (plan buffer, symbol, multipliers, eigenvalues)",
                  4 * P + 3 * spec + 4 * S);
@@ -135,12 +141,16 @@ int add_stepper_buffers(const MemoryModel& m, preflight::MemoryEstimate& loop, d
     }
     // The stepper's |Omega| vectors: the integrator table's row (the stepper allocates exactly these).
     const IntegratorInfo& row = integrator_info(m.integrator);
-    const double vectors = m.adaptive ? row.omega_vectors_adaptive : row.omega_vectors;
+    const double vectors = expo ? 5.0 + m.rational_degree  // x, F(0), result, the complex rhs; per pole its solution
+                                : m.adaptive ? row.omega_vectors_adaptive : row.omega_vectors;
     loop.add(fmt::format("{} vectors ({} x |Omega|)", m.integrator, vectors), vectors * 8 * O);
     // GMRES keeps, for the whole run, the basis vectors it has used (restart + 1 at most) and its work vectors. With
     // the periodic FFT preconditioner a time step's solve takes a few iterations, counted as min(restart, 10) + 3; the
     // steady solve from a flat start takes more: min(restart, 30) + 3 (docs/reliability.md).
-    if (implicit) {
+    if (expo) {  // GMRES on 2 |Omega| values (Re, Im); cold solves fill the basis (44 iterations on the 128^3 cube)
+      const int kept = m.krylov_restart + 3;
+      loop.add(fmt::format("GMRES basis and work vectors ({} x 2 |Omega|)", kept), double(kept) * 16 * O);
+    } else if (implicit) {
       const int kept = std::min(m.krylov_restart, m.integrator == "steady" ? 30 : 10) + 3;
       loop.add(fmt::format("GMRES basis and work vectors ({} x |Omega|)", kept), double(kept) * 8 * O);
     }

@@ -129,6 +129,8 @@ const schema::Schema& diffusion_schema() {
       range(key("time.dt_initial", Type::number, "0", "adaptive: the first trial step (0: bdf2 1e-3 dt, rkl2 min(dt, 1/rate))"),
             0, kInf),
       range(key("time.stages", Type::integer, "", "fixed-step rkl2: a stage count (at least the stable one)"), 2, 100000),
+      range(key("time.rational_degree", Type::integer, "8",
+                "exponential: degree n of the CF approximation of exp (even, 2-14; error ~9.3^-n of |u|)"), 2, 14),
       key("solver", Type::map, "", "GMRES of the implicit and steady solvers"),
       range(key("solver.tol", Type::number, "1e-08", "relative residual"), 0, 1, true, true),
       range(key("solver.max_iterations", Type::integer, "500", "total inner iterations per solve"), 1, 1e9),

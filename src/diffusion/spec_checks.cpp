@@ -390,6 +390,7 @@ preflight::MemoryEstimate preflight_memory(const DeckNode& root, const Diffusion
     for (const auto& f : list) m.bc_time = m.bc_time || !f.value.independent_of("t");
   for (const auto& v : s.boundary.cutout_volume) m.bc_time = m.bc_time || (v && !v->independent_of("t"));
   m.krylov_restart = s.time.krylov.restart;
+  m.rational_degree = s.time.rational_degree;
   m.adaptive = s.time.adaptive;
   m.delta = s.delta;
   auto og = estimate_omega_gamma(s.grid, s.domain, s.delta);

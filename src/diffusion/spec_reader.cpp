@@ -310,7 +310,7 @@ void read_step(const DeckNode& tm, DiffusionSpec& s, const IntegratorInfo& info)
   } else if (t.dt_auto) {
     if (explicit_rk) {
       t.dt = t.safety * t.dt_limit;
-    } else if (t.adaptive) {
+    } else if (t.adaptive || t.integrator == "exponential") {  // exponential: one exact jump to t_final
       t.dt = t.t_final;
     } else {
       tm.fail_at("dt", fmt::format("{} needs a step time.dt (it is not limited by the explicit stability bound {:.6g}); "
@@ -350,6 +350,42 @@ void read_step(const DeckNode& tm, DiffusionSpec& s, const IntegratorInfo& info)
                                        "(rate dt / safety <= (s^2 + s - 2)/2)", t.stages, smin, t.dt));
   }
   if (!s.steady()) step_count(tm, t.t_final, t.dt);
+}
+
+// Whether the boundary data or the source depend on t (the exponential integrator needs them constant).
+std::string time_dependent_data(const DiffusionSpec& s) {
+  if (s.source && !s.source->independent_of("t")) return "source";
+  for (const auto& f : s.boundary.outer)
+    if (!f.value.independent_of("t")) return "a boundary face value";
+  for (const auto& list : s.boundary.cutout_faces)
+    for (const auto& f : list)
+      if (!f.value.independent_of("t")) return "a cutout face value";
+  for (const auto& v : s.boundary.cutout_volume)
+    if (v && !v->independent_of("t")) return "a cutout volume value";
+  if (s.boundary.volume && !s.boundary.volume->independent_of("t")) return "boundary.volume";
+  if (s.geometry) {
+    if (s.geometry->volume && !s.geometry->volume->independent_of("t")) return "boundary.volume";
+    for (const auto& r : s.geometry->regions)
+      if (!r.value.independent_of("t")) return "a boundary region value";
+  }
+  return "";
+}
+
+// time.rational_degree and the exponential integrator's conditions (linear EC system with data constant in time).
+void read_rational(const DeckNode& tm, DiffusionSpec& s) {
+  TimeSpec& t = s.time;
+  if (t.integrator != "exponential") {
+    if (tm.has("rational_degree"))
+      tm.fail_at("rational_degree", "time.rational_degree applies to time.integrator: exponential only");
+    return;
+  }
+  t.rational_degree = int(tm.integer("rational_degree"));
+  if (t.rational_degree % 2 != 0)
+    tm.fail_at("rational_degree", fmt::format("expected an even degree 2, 4, ..., 14, got {}", t.rational_degree));
+  const std::string dep = time_dependent_data(s);
+  if (!dep.empty())
+    tm.fail_at("integrator", fmt::format("time.integrator: exponential solves x' = J x + F(0) exactly for data constant "
+                                         "in time, but {} depends on t: use bdf2 or rkl2", dep));
 }
 
 // time.*, solver.*, constraint.*: the integrator, its step and the stability limit.
@@ -400,6 +436,7 @@ void read_time(const DeckNode& root, DiffusionSpec& s) {
   if (!info.nonlinear && s.nonlinear)
     root.fail_at("nonlinear", fmt::format("{} needs the linear operator (use rkl2, rk4 or euler for a nonlinear kernel)",
                                           t.integrator));
+  read_rational(tm, s);
 }
 
 // The kernel constant of kernel.normalize, then the stability rate and the step: work proportional to the grid,

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # MPI backend tests: P = 1..4 ranks give the serial fields to <= 1e-12 relative; restart across rank counts matches.
-# $1 horizon, $2 scratch, $3 source dir, $4 h5_compare, $5 case (3d | 3d-rk4 | 2d | 2d-faces | 2d-faces-vp | restart).
+# $1 horizon, $2 scratch, $3 source dir, $4 h5_compare, $5 case (3d | 3d-rk4 | 2d | 2d-faces | 2d-faces-vp |
+# 2d-faces-exponential | restart).
 source "$(dirname "$0")/../support/cli_common.sh"
 CMP="$4"; CASE="$5"
 if ! "$H" list | grep -qE '^backends:.*\bmpi\b'; then echo "skipped: MPI not built"; exit 0; fi
@@ -18,10 +19,13 @@ case "$CASE" in
   2d)
     DECK="$SRC/examples/diffusion-2d-nonlinear/deck.yaml"
     ARGS=("discretization.cells=[32,32]" "time.t_final=0.05" "output.every=2" "discretization.planner=estimate") ;;
-  2d-faces|2d-faces-vp)
+  2d-faces|2d-faces-vp|2d-faces-exponential)
     DECK="$SRC/tests/mpi/decks/diffusion-2d-faces.yaml"
     ARGS=()
-    [ "$CASE" = 2d-faces-vp ] && ARGS+=("constraint.method=vp" "constraint.penalty=0.01" "time.dt=0.002") ;;
+    [ "$CASE" = 2d-faces-vp ] && ARGS+=("constraint.method=vp" "constraint.penalty=0.01" "time.dt=0.002")
+    # The exponential integrator needs data constant in t; its complex solves go through the slab transforms.
+    [ "$CASE" = 2d-faces-exponential ] && ARGS+=("time.integrator=exponential" "time.dt=0.02" "output.every=1"
+                                               "boundary.y-.value=sin(pi*x)" "source=x*y" "solver.tol=1e-13") ;;
   *) echo "unknown case $CASE"; exit 2 ;;
 esac
 summary() { "$PYTHON" -c "import json,sys; s=json.load(open('$1/summary.json')); print(s$2)"; }
@@ -48,7 +52,7 @@ for k in ("max_relative_error", "final_relative_error"):
 PY
     cmp -s <(tail -n +2 p$P/probes.csv | cut -d, -f1) <(tail -n +2 serial/probes.csv | cut -d, -f1) && ok || bad "P=$P: probes.csv steps"
   done
-  if [ "$CASE" = 2d-faces ]; then  # the halo exchange is exercised at P = 4
+  if [ "$CASE" = 2d-faces ] || [ "$CASE" = 2d-faces-exponential ]; then  # the halo exchange is exercised at P = 4
     v=$(summary p4 "['step_cost']['halo_values_per_exchange']")
     [ "$v" -gt 0 ] && ok || bad "P=4: no halo values exchanged ($v)"
   fi

@@ -38,6 +38,7 @@ struct MemoryModel {
   bool interpolate = true;           ///< boundary.mirror: interpolate (2 terms per Gamma node) or nearest (1)
   bool bc_time = false;              ///< some face value depends on t (the constraints keep their data terms)
   int krylov_restart = 40;           ///< solver.restart (GMRES vectors)
+  int rational_degree = 8;           ///< exponential: time.rational_degree (its per-pole vectors)
   bool adaptive = false;             ///< time.rtol/atol (adaptive rkl2/bdf2: error-estimate and start vectors)
   double delta = 0;                  ///< horizon, length units (direct operator stencil)
   std::int64_t omega = 0, gamma = 0;  ///< node counts, estimate_omega_gamma()

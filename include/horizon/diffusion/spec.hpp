@@ -57,6 +57,7 @@ struct TimeSpec {
   double rtol = 1e-4, atol = 1e-6, dt_initial = 0;
   std::string error_norm = "max";    ///< adaptive: max | rms of the scaled local error over Omega
   int stages = 0;                    ///< rkl2: fixed stage count (0: smallest stable)
+  int rational_degree = 8;           ///< exponential: degree n of the CF approximation of exp (2, 4, ..., 14)
   KrylovSettings krylov;
 };
 

@@ -30,6 +30,7 @@ struct IntegratorConfig {
   double rate = 0;                   ///< spectral-radius bound of F (1/time) (stiffness_rate)
   double safety = 0.9;               ///< rkl2: stages with rate dt / safety <= (s^2 + s - 2)/2
   int stages = 0;                    ///< rkl2: a fixed stage count (0: the smallest stable one)
+  int rational_degree = 8;           ///< exponential: the CF degree (time.rational_degree)
   bool adaptive = false;             ///< rkl2, bdf2: steps chosen by rtol/atol
   double rtol = 1e-4, atol = 1e-6;
   bool rms = false;                  ///< adaptive: the error norm is the RMS over Omega (time.error_norm: rms), else the max
