@@ -153,6 +153,37 @@ TEST(DiffusionExponential, SemigroupAndSteadyLimit) {
   EXPECT_GT(e6, 0.05 * bound6);  // the degree matters: the comparison can fail
 }
 
+// A restart from a checkpoint (the warm starts are lost: the first step after it solves from 0) continues to the
+// uninterrupted run's solution to the GMRES tolerance.
+TEST(DiffusionExponential, RestartContinuesTheRun) {
+  auto full = run(deck1d(expo(0.1, 1.0)));
+  const std::string half = deck1d(expo(0.1, 0.5)) + "";
+  std::string ck_deck = half;
+  ck_deck.replace(ck_deck.find("fields: false}"), 14, "fields: false, checkpoint_every: 1}");
+  auto p = horizon::registry::make_problem(horizon::Deck::from_string(ck_deck));
+  std::filesystem::remove_all(scratch());
+  {
+    horizon::OutputDir out(p->output_dir(), true);
+    horizon::RunOptions o;
+    o.quiet = true;
+    o.threads = 1;
+    (void)p->run(out, o);
+  }
+  std::string cont = ck_deck;
+  cont.replace(cont.find("t_final: 0.500000"), 17, "t_final: 1.000000");
+  auto q = horizon::registry::make_problem(horizon::Deck::from_string(cont));
+  horizon::OutputDir out(q->output_dir(), true);
+  horizon::RunOptions o;
+  o.quiet = true;
+  o.threads = 1;
+  o.restart = std::filesystem::path(scratch()) / "checkpoint_000005.h5";
+  auto resumed = q->run(out, o);
+  const double d = probe_diff(full, resumed);
+  std::printf("restarted at t = 0.5 vs uninterrupted: %.3e\n", d);
+  EXPECT_EQ(resumed["restarted_from_step"].get<long long>(), 5);
+  EXPECT_LT(d, 1e-10);
+}
+
 // FFT and direct operators under the same integrator agree to round-off (same quadrature).
 TEST(DiffusionExponential, FftMatchesDirect) {
   auto f = run(deck2d(expo(0.5, 0.5)));
