@@ -366,6 +366,23 @@ void geometry_memory(const DiffusionSpec& s, MemoryModel& m) {
 
 }  // namespace
 
+std::string boundary_time_dependence(const DiffusionSpec& s, bool with_geometry) {
+  for (const auto& f : s.boundary.outer)
+    if (!f.value.independent_of("t")) return "a boundary face value";
+  for (const auto& list : s.boundary.cutout_faces)
+    for (const auto& f : list)
+      if (!f.value.independent_of("t")) return "a cutout face value";
+  for (const auto& v : s.boundary.cutout_volume)
+    if (v && !v->independent_of("t")) return "a cutout volume value";
+  if (s.boundary.volume && !s.boundary.volume->independent_of("t")) return "boundary.volume";
+  if (with_geometry && s.geometry) {
+    if (s.geometry->volume && !s.geometry->volume->independent_of("t")) return "boundary.volume";
+    for (const auto& r : s.geometry->regions)
+      if (!r.value.independent_of("t")) return "a boundary region value";
+  }
+  return "";
+}
+
 preflight::MemoryEstimate preflight_memory(const DeckNode& root, const DiffusionSpec& s) {
   MemoryModel m;
   m.grid = s.grid;
@@ -385,10 +402,7 @@ preflight::MemoryEstimate preflight_memory(const DeckNode& root, const Diffusion
   m.exact = s.exact.has_value();
   m.volume_bc = s.boundary.volume.has_value();
   m.interpolate = s.boundary.mirror == Mirror::interpolate;
-  for (const auto& f : s.boundary.outer) m.bc_time = m.bc_time || !f.value.independent_of("t");
-  for (const auto& list : s.boundary.cutout_faces)
-    for (const auto& f : list) m.bc_time = m.bc_time || !f.value.independent_of("t");
-  for (const auto& v : s.boundary.cutout_volume) m.bc_time = m.bc_time || (v && !v->independent_of("t"));
+  m.bc_time = !boundary_time_dependence(s, false).empty();
   m.krylov_restart = s.time.krylov.restart;
   m.rational_degree = s.time.rational_degree;
   m.adaptive = s.time.adaptive;

@@ -25,6 +25,9 @@ void check_expressions(const DeckNode& root, const DiffusionSpec& s);
 void check_domain_not_empty(const DeckNode& root, const DiffusionSpec& s);
 /// The fictitious-node mirrors of local conditions stay inside the Omega box.
 void check_domain(const DeckNode& root, const DiffusionSpec& s);
+/// What in the box deck's conditions depends on t ("a boundary face value", "a cutout face value", "a cutout volume
+/// value", "boundary.volume"), or "" when nothing does; with `geometry`, also its boundary.volume and region values.
+std::string boundary_time_dependence(const DiffusionSpec& s, bool with_geometry);
 /// The memory estimate of the run, refused (InputError at discretization.cells) when it exceeds the available memory.
 preflight::MemoryEstimate preflight_memory(const DeckNode& root, const DiffusionSpec& s);
 

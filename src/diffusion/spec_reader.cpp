@@ -352,25 +352,6 @@ void read_step(const DeckNode& tm, DiffusionSpec& s, const IntegratorInfo& info)
   if (!s.steady()) step_count(tm, t.t_final, t.dt);
 }
 
-// Whether the boundary data or the source depend on t (the exponential integrator needs them constant).
-std::string time_dependent_data(const DiffusionSpec& s) {
-  if (s.source && !s.source->independent_of("t")) return "source";
-  for (const auto& f : s.boundary.outer)
-    if (!f.value.independent_of("t")) return "a boundary face value";
-  for (const auto& list : s.boundary.cutout_faces)
-    for (const auto& f : list)
-      if (!f.value.independent_of("t")) return "a cutout face value";
-  for (const auto& v : s.boundary.cutout_volume)
-    if (v && !v->independent_of("t")) return "a cutout volume value";
-  if (s.boundary.volume && !s.boundary.volume->independent_of("t")) return "boundary.volume";
-  if (s.geometry) {
-    if (s.geometry->volume && !s.geometry->volume->independent_of("t")) return "boundary.volume";
-    for (const auto& r : s.geometry->regions)
-      if (!r.value.independent_of("t")) return "a boundary region value";
-  }
-  return "";
-}
-
 // time.rational_degree and the exponential integrator's conditions (linear EC system with data constant in time).
 void read_rational(const DeckNode& tm, DiffusionSpec& s) {
   TimeSpec& t = s.time;
@@ -382,7 +363,7 @@ void read_rational(const DeckNode& tm, DiffusionSpec& s) {
   t.rational_degree = int(tm.integer("rational_degree"));
   if (t.rational_degree % 2 != 0)
     tm.fail_at("rational_degree", fmt::format("expected an even degree 2, 4, ..., 14, got {}", t.rational_degree));
-  const std::string dep = time_dependent_data(s);
+  const std::string dep = s.source && !s.source->independent_of("t") ? "source" : boundary_time_dependence(s, true);
   if (!dep.empty())
     tm.fail_at("integrator", fmt::format("time.integrator: exponential solves x' = J x + F(0) exactly for data constant "
                                          "in time, but {} depends on t: use bdf2 or rkl2", dep));

@@ -157,8 +157,7 @@ TEST(DiffusionExponential, SemigroupAndSteadyLimit) {
 // uninterrupted run's solution to the GMRES tolerance.
 TEST(DiffusionExponential, RestartContinuesTheRun) {
   auto full = run(deck1d(expo(0.1, 1.0)));
-  const std::string half = deck1d(expo(0.1, 0.5)) + "";
-  std::string ck_deck = half;
+  std::string ck_deck = deck1d(expo(0.1, 0.5));
   ck_deck.replace(ck_deck.find("fields: false}"), 14, "fields: false, checkpoint_every: 1}");
   auto p = horizon::registry::make_problem(horizon::Deck::from_string(ck_deck));
   std::filesystem::remove_all(scratch());
