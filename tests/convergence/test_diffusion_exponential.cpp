@@ -9,20 +9,17 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "horizon/core/deck.hpp"
-#include "horizon/core/errors.hpp"
-#include "horizon/core/output.hpp"
 #include "horizon/core/problem.hpp"
 #include "horizon/diffusion/exponential.hpp"
 #include "horizon/registry/registry.hpp"
+#include "support/run_deck.hpp"
+#include "support/scratch.hpp"
 
 namespace {
 
 const std::string& scratch() {
-  static const std::string dir =
-      (std::filesystem::temp_directory_path() / ("horizon-expo-" + std::to_string(::getpid()))).string();
+  static const std::string dir = horizon::testing::hz("expo");
   return dir;
 }
 
@@ -50,14 +47,14 @@ std::string deck2d(const std::string& time) {
          "output: {dir: " + scratch() + ", fields: false}\n";
 }
 
-nlohmann::json run(const std::string& text) {
-  auto p = horizon::registry::make_problem(horizon::Deck::from_string(text));
-  std::filesystem::remove_all(scratch());
-  horizon::OutputDir out(p->output_dir(), true);
+// Runs the deck (1 thread, quiet) into scratch(), emptied first unless `restart` names a checkpoint there.
+nlohmann::json run(const std::string& text, const std::string& restart = "") {
   horizon::RunOptions o;
   o.quiet = true;
   o.threads = 1;
-  return p->run(out, o);
+  if (restart.empty()) std::filesystem::remove_all(scratch());
+  else o.restart = std::filesystem::path(scratch()) / restart;
+  return horizon::testing::run_deck(horizon::Deck::from_string(text), scratch(), o);
 }
 
 double probe_diff(const nlohmann::json& a, const nlohmann::json& b) {
@@ -159,24 +156,10 @@ TEST(DiffusionExponential, RestartContinuesTheRun) {
   auto full = run(deck1d(expo(0.1, 1.0)));
   std::string ck_deck = deck1d(expo(0.1, 0.5));
   ck_deck.replace(ck_deck.find("fields: false}"), 14, "fields: false, checkpoint_every: 1}");
-  auto p = horizon::registry::make_problem(horizon::Deck::from_string(ck_deck));
-  std::filesystem::remove_all(scratch());
-  {
-    horizon::OutputDir out(p->output_dir(), true);
-    horizon::RunOptions o;
-    o.quiet = true;
-    o.threads = 1;
-    (void)p->run(out, o);
-  }
+  (void)run(ck_deck);
   std::string cont = ck_deck;
   cont.replace(cont.find("t_final: 0.500000"), 17, "t_final: 1.000000");
-  auto q = horizon::registry::make_problem(horizon::Deck::from_string(cont));
-  horizon::OutputDir out(q->output_dir(), true);
-  horizon::RunOptions o;
-  o.quiet = true;
-  o.threads = 1;
-  o.restart = std::filesystem::path(scratch()) / "checkpoint_000005.h5";
-  auto resumed = q->run(out, o);
+  auto resumed = run(cont, "checkpoint_000005.h5");
   const double d = probe_diff(full, resumed);
   std::printf("restarted at t = 0.5 vs uninterrupted: %.3e\n", d);
   EXPECT_EQ(resumed["restarted_from_step"].get<long long>(), 5);
@@ -195,32 +178,22 @@ TEST(DiffusionExponential, FftMatchesDirect) {
 }
 
 TEST(DiffusionExponential, DeckErrors) {
-  auto err = [](const std::string& text) {
-    try {
-      (void)horizon::registry::make_problem(horizon::Deck::from_string(text));
-    } catch (const horizon::InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
+  using horizon::testing::expect_input_error;
+  auto make = [](const std::string& text) {
+    return [text] { (void)horizon::registry::make_problem(horizon::Deck::from_string(text)); };
   };
-  EXPECT_EQ(err(deck1d("integrator: exponential, t_final: 1")), "");  // dt: auto = one jump to t_final
+  EXPECT_NO_THROW(make(deck1d("integrator: exponential, t_final: 1"))());  // dt: auto = one jump to t_final
   std::string src = deck1d("integrator: exponential, t_final: 1");
   src.replace(src.find("source: 0.3*sin(pi*x) + 0.2"), 27, "source: 0.3*sin(pi*x)*t");
-  EXPECT_NE(err(src).find("time.integrator: exponential solves x' = J x + F(0) exactly for data constant in time, but "
-                          "source depends on t"),
-            std::string::npos) << err(src);
+  expect_input_error(make(src), {"time.integrator: exponential solves x' = J x + F(0) exactly for data constant in "
+                                 "time, but source depends on t"});
   std::string bc = deck1d("integrator: exponential, t_final: 1");
   bc.replace(bc.find("value: -1"), 9, "value: -cos(t)");
-  EXPECT_NE(err(bc).find("a boundary face value depends on t"), std::string::npos) << err(bc);
-  EXPECT_NE(err(deck1d("integrator: exponential, t_final: 1, rational_degree: 7")).find("even degree"),
-            std::string::npos);
-  EXPECT_NE(err(deck1d("integrator: exponential, t_final: 1, rational_degree: 16")).find("rational_degree"),
-            std::string::npos);
-  EXPECT_NE(err(deck1d("integrator: bdf2, dt: 0.1, t_final: 1, rational_degree: 6")).find("exponential only"),
-            std::string::npos);
-  EXPECT_NE(err(deck1d("integrator: exponential, t_final: 1", "constraint: {method: vp, penalty: 0.01}\n"))
-                .find("ec only"),
-            std::string::npos);
-  EXPECT_NE(err(deck1d("integrator: exponential, t_final: 1", "precision: float\n")).find("precision"),
-            std::string::npos);
+  expect_input_error(make(bc), {"a boundary face value depends on t"});
+  expect_input_error(make(deck1d("integrator: exponential, t_final: 1, rational_degree: 7")), {"even degree"});
+  expect_input_error(make(deck1d("integrator: exponential, t_final: 1, rational_degree: 16")), {"rational_degree"});
+  expect_input_error(make(deck1d("integrator: bdf2, dt: 0.1, t_final: 1, rational_degree: 6")), {"exponential only"});
+  expect_input_error(make(deck1d("integrator: exponential, t_final: 1", "constraint: {method: vp, penalty: 0.01}\n")),
+                     {"ec only"});
+  expect_input_error(make(deck1d("integrator: exponential, t_final: 1", "precision: float\n")), {"precision"});
 }

@@ -23,10 +23,13 @@ inline std::filesystem::path fresh_dir(const std::string& tag) {
 
 inline std::string example(const std::string& rel) { return std::string(HORIZON_SOURCE_DIR) + "/examples/" + rel; }
 
-/// Runs a deck with overrides into a temporary output directory; returns summary.json's content.
+/// Runs a deck with overrides into a temporary output directory; returns summary.json's content. As `horizon run`
+/// does, a restart from a checkpoint inside `out` continues that run in place (its files stay).
 inline nlohmann::json run_deck(const Deck& deck, const std::filesystem::path& out, const RunOptions& opt = {}) {
   auto problem = registry::make_problem(deck);
-  OutputDir dir(out, true);
+  namespace fs = std::filesystem;
+  const bool in_place = opt.restart && fs::weakly_canonical(opt.restart->parent_path()) == fs::weakly_canonical(out);
+  OutputDir dir(out, true, in_place);
   dir.write("deck.resolved.yaml", deck.resolved());
   nlohmann::json s = problem->run(dir, opt);
   dir.write_json("summary.json", s);
