@@ -118,10 +118,50 @@ void EcSystem::jacobian(const double* x, double* y) {
   gather(lu(), y);
 }
 
+OmegaField::OmegaField(const DiffusionSystem& sys)
+    : sys_(sys), d_(sys.domain()), threads_(sys.threads()),
+      covers_(sys.decomposition().name() == "serial" &&
+              std::int64_t(d_.omega.size() + d_.gamma.size() + d_.gap.size()) >= sys.local().nodes()) {}
+
+template <class T>
+void OmegaField::load(const double* v, T* b) const {
+  if (covers_) {
+    for (const std::vector<std::int64_t>* list : {&d_.gamma, &d_.gap}) {
+      const std::int64_t n = std::int64_t(list->size());
+      const std::int64_t* idx = list->data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+      for (std::int64_t q = 0; q < n; ++q) b[idx[q]] = T(0);
+    }
+  } else {
+    std::fill(b, b + sys_.local().padded_size(), T(0));
+  }
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) b[om[q]] = T(v[q]);
+}
+
+template <class T>
+void OmegaField::store(const T* b, double* z) const {
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) z[q] = double(b[om[q]]);
+}
+
+template void OmegaField::load<double>(const double*, double*) const;
+template void OmegaField::load<float>(const double*, float*) const;
+template void OmegaField::store<double>(const double*, double*) const;
+template void OmegaField::store<float>(const float*, double*) const;
+
+std::vector<double> periodic_decay_rates(const DiffusionSystem& sys) {
+  std::vector<double> d = sys.symbol();
+  for (double& x : d) x = sys.nu() * (sys.beta() - x);
+  return d;
+}
+
 PeriodicPreconditioner::PeriodicPreconditioner(DiffusionSystem& sys)
-    : sys_(sys), d_(sys.domain()), threads_(sys.threads()), nu_(sys.nu()),
-      serial_(sys.decomposition().name() == "serial" &&
-              std::int64_t(d_.omega.size() + d_.gamma.size() + d_.gap.size()) >= sys.local().nodes()) {
+    : sys_(sys), threads_(sys.threads()), nu_(sys.nu()), field_(sys) {
   if (sys.float_transforms()) {
     conv_f_ = make_serial_convolution<float>(sys.global(), threads_, sys.spec().planner, true);  // plans first
     buf_f_ = AlignedBufferF(sys.local().padded_size());
@@ -130,26 +170,22 @@ PeriodicPreconditioner::PeriodicPreconditioner(DiffusionSystem& sys)
     buf_ = AlignedBuffer(sys.local().padded_size());
   }
   beta_ = sys.beta();
-  sym_ = sys.symbol();
-  mult_.assign(sym_.size(), 1.0);
+  dk_ = periodic_decay_rates(sys);
+  // The smallest nonzero decay rate (over the ranks): it stands in for the k = 0 mode of the steady operator.
+  dmin_ = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < dk_.size(); ++k)
+    if (dk_[k] > 1e-12 * nu_ * beta_ && (k > 0 || sys_.owned().first[sys_.global().dim - 1] != 0 ||
+                                         sys_.decomposition().name() != "serial"))
+      dmin_ = std::min(dmin_, dk_[k]);
+  dmin_ = sys_.reduction().max(-dmin_) * -1.0;
+  if (!std::isfinite(dmin_)) dmin_ = nu_ * beta_;  // regularises the k = 0 mode of the pure operator
+  mult_.assign(dk_.size(), 1.0);
   set_shift(1.0, 0.0);
 }
 
 void PeriodicPreconditioner::set_shift(double a, double b) {
   const double inv_n = 1.0 / double(sys_.global().nodes());
-  if (dk_.empty()) {  // -eigenvalues nu (beta - mu_hat_k) >= 0 of the periodic operator, and the smallest nonzero one
-    dk_.resize(sym_.size());
-    dmin_ = std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < sym_.size(); ++k) {
-      dk_[k] = nu_ * (beta_ - sym_[k]);
-      if (dk_[k] > 1e-12 * nu_ * beta_ && (k > 0 || sys_.owned().first[sys_.global().dim - 1] != 0 ||
-                                           sys_.decomposition().name() != "serial"))
-        dmin_ = std::min(dmin_, dk_[k]);
-    }
-    dmin_ = sys_.reduction().max(-dmin_) * -1.0;  // the smallest over the ranks
-    if (!std::isfinite(dmin_)) dmin_ = nu_ * beta_;  // regularises the k = 0 mode of the pure operator
-  }
-  const std::size_t ns = sym_.size();
+  const std::size_t ns = dk_.size();
   if (a == 0.0) {
     for (std::size_t k = 0; k < ns; ++k) {
       const double dk = (dk_[k] < dmin_) ? dmin_ : dk_[k];
@@ -165,31 +201,12 @@ void PeriodicPreconditioner::set_shift(double a, double b) {
 }
 
 template <class T>
-void PeriodicPreconditioner::zero_outside_omega(T* b) const {
-  // Serial: Omega, Gamma and Lambda cover every real node, and the r2c reads no padding column, so only the
-  // Gamma and Lambda nodes need zeros (the transform in place left other values there): 24 % of the nodes on the
-  // cube instead of a fill of the whole padded array.
-  for (const std::vector<std::int64_t>* list : {&d_.gamma, &d_.gap}) {
-    const std::int64_t n = std::int64_t(list->size());
-    const std::int64_t* idx = list->data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) b[idx[q]] = T(0);
-  }
-}
-
-template <class T>
 void PeriodicPreconditioner::apply_on(T* b, engine::BasicConvolution<T>& conv, const T* mult, const double* v,
                                       double* z) {
-  if (serial_) zero_outside_omega(b);
-  else std::fill(b, b + sys_.local().padded_size(), T(0));
-  const std::int64_t n = std::int64_t(d_.omega.size());
-  const std::int64_t* om = d_.omega.data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) b[om[q]] = T(v[q]);
+  field_.load(v, b);
   const std::int64_t off = sys_.offset();
   conv.convolve(b + off, b + off, mult);
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) z[q] = double(b[om[q]]);
+  field_.store(b, z);
 }
 
 void PeriodicPreconditioner::apply(const double* v, double* z) {

@@ -30,16 +30,12 @@ using cplx = std::complex<double>;
 class ComplexShiftPreconditioner {
  public:
   explicit ComplexShiftPreconditioner(DiffusionSystem& sys)
-      : sys_(sys), d_(sys.domain()), threads_(sys.threads()), conv_(sys.convolution(true)),
-        serial_(sys.decomposition().name() == "serial" && sys.offset() == 0 &&
-                std::int64_t(d_.omega.size() + d_.gamma.size() + d_.gap.size()) >= sys.local().nodes()) {
-    const std::vector<double> sym = sys.symbol();
-    dk_.resize(sym.size());
-    for (std::size_t k = 0; k < sym.size(); ++k) dk_[k] = sys.nu() * (sys.beta() - sym[k]);
+      : sys_(sys), threads_(sys.threads()), conv_(sys.convolution(true)), field_(sys),
+        in_place_(sys.decomposition().name() == "serial"), dk_(periodic_decay_rates(sys)) {
     const std::int64_t ns = conv_->spectrum_values();
     sx_ = AlignedBuffer(ns);
     sy_ = AlignedBuffer(ns);
-    if (!serial_) {
+    if (!in_place_) {
       fx_ = AlignedBuffer(sys.local().padded_size());
       fy_ = AlignedBuffer(sys.local().padded_size());
     }
@@ -73,40 +69,24 @@ class ComplexShiftPreconditioner {
   }
 
  private:
-  // The field of v (0 outside Omega) into the spectrum array s (serial: s is the in-place real array too).
+  // r2c of the field of v (0 outside Omega) into the spectrum array s (serial: s is the in-place real array too).
   void load(const double* v, AlignedBuffer& s, AlignedBuffer& f) {
-    double* b = serial_ ? s.data() : f.data();
-    if (serial_) {  // Omega, Gamma and Lambda cover every real node: only Gamma and Lambda need zeros
-      for (const std::vector<std::int64_t>* list : {&d_.gamma, &d_.gap}) {
-        const std::int64_t n = std::int64_t(list->size());
-        const std::int64_t* idx = list->data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-        for (std::int64_t q = 0; q < n; ++q) b[idx[q]] = 0.0;
-      }
-    } else {
-      std::fill(b, b + sys_.local().padded_size(), 0.0);
-    }
-    const std::int64_t n = std::int64_t(d_.omega.size());
-    const std::int64_t* om = d_.omega.data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) b[om[q]] = v[q];
-    conv_->forward(b + (serial_ ? 0 : sys_.offset()), s.data());
+    double* b = in_place_ ? s.data() : f.data();
+    field_.load(v, b);
+    conv_->forward(b + sys_.offset(), s.data());
   }
   void store(AlignedBuffer& s, AlignedBuffer& f, double* z) {
-    double* b = serial_ ? s.data() : f.data();
-    conv_->backward(s.data(), b + (serial_ ? 0 : sys_.offset()));
-    const std::int64_t n = std::int64_t(d_.omega.size());
-    const std::int64_t* om = d_.omega.data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) z[q] = b[om[q]];
+    double* b = in_place_ ? s.data() : f.data();
+    conv_->backward(s.data(), b + sys_.offset());
+    field_.store(b, z);
   }
 
   DiffusionSystem& sys_;
-  const Domain& d_;
   int threads_;
   std::unique_ptr<Convolution> conv_;
-  bool serial_;
-  std::vector<double> dk_;
+  OmegaField field_;
+  bool in_place_;           // serial: the spectrum arrays double as the real arrays (offset 0)
+  std::vector<double> dk_;  // periodic_decay_rates
   AlignedBuffer sx_, sy_, fx_, fy_;
   double h_ = 0;
   cplx w_{0, 0};

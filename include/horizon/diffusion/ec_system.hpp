@@ -84,6 +84,29 @@ class EcSystem {
   std::int64_t applies_ = 0;
 };
 
+/// Omega vectors as padded fields extended by 0, the input of the periodic preconditioners' transforms, and back.
+class OmegaField {
+ public:
+  explicit OmegaField(const DiffusionSystem& sys);
+  /// b (padded, local()) <- v on Omega, 0 on every other node. Serial, where Omega, Gamma and Lambda cover every real
+  /// node and the r2c reads no padding column, only Gamma and Lambda are zeroed (a transform in place left other
+  /// values there): 24 % of the nodes on the cube instead of a fill of the whole padded array.
+  template <class T>
+  void load(const double* v, T* b) const;
+  /// z <- b on Omega.
+  template <class T>
+  void store(const T* b, double* z) const;
+
+ private:
+  const DiffusionSystem& sys_;
+  const Domain& d_;
+  int threads_;
+  bool covers_;
+};
+
+/// nu (beta^N - mu_hat_k) >= 0 per mode of the system's symbol (minus the periodic operator's eigenvalues, 1/time).
+std::vector<double> periodic_decay_rates(const DiffusionSystem& sys);
+
 /// Inverse of the periodic operator shifted by a: P^{-1} v = IFFT[(a - b nu (mu_hat_k - beta^N))^{-1} FFT(v)]
 /// applied to v extended by 0 outside Omega and restricted back to Omega. With a = 1, b = theta dt it is the
 /// inverse of (I - theta dt L_periodic), the preconditioner of the implicit steps; with a = 0, b = 1 it
@@ -98,15 +121,12 @@ class PeriodicPreconditioner {
 
  private:
   template <class T>
-  void zero_outside_omega(T* b) const;
-  template <class T>
   void apply_on(T* b, engine::BasicConvolution<T>& conv, const T* mult, const double* v, double* z);
   DiffusionSystem& sys_;
-  const Domain& d_;
   int threads_;
   double nu_, beta_;
-  bool serial_;
-  std::vector<double> sym_, mult_, dk_;
+  OmegaField field_;
+  std::vector<double> mult_, dk_;
   double dmin_ = 0;
   AlignedBuffer buf_;
   std::unique_ptr<Convolution> conv_;
