@@ -54,9 +54,13 @@ if(HORIZON_ENABLE_CUDA)
   target_compile_definitions(horizon_gpu_tests PRIVATE HORIZON_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(horizon_gpu_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(horizon_gpu_tests PRIVATE horizon::horizon GTest::gtest)
-  add_test(NAME gpu.backend COMMAND horizon_gpu_tests)
-  set_tests_properties(gpu.backend PROPERTIES LABELS "gpu" SKIP_RETURN_CODE 77 TIMEOUT 900
-                       ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  # gpu.backend: diffusion's device engine; gpu.mechanics-convolution: the cuFFT convolution against serial FFTW;
+  # gpu.mechanics: the mechanics operator and the glass-branching example, cpu vs cuda (tests/gpu/test_gpu_mechanics.cpp).
+  add_test(NAME gpu.backend COMMAND horizon_gpu_tests --gtest_filter=-GpuConvolution.*:GpuMechanics.*)
+  add_test(NAME gpu.mechanics-convolution COMMAND horizon_gpu_tests --gtest_filter=GpuConvolution.*)
+  add_test(NAME gpu.mechanics COMMAND horizon_gpu_tests --gtest_filter=GpuMechanics.*)
+  set_tests_properties(gpu.backend gpu.mechanics-convolution gpu.mechanics PROPERTIES LABELS "gpu" SKIP_RETURN_CODE 77
+                       TIMEOUT 900 ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endif()
 
 # MPI tests (label mpi), MPI builds only: tests/mpi/mpi_backend.sh runs the examples serially and on P = 1..4 ranks

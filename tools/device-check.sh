@@ -96,7 +96,9 @@ stage() {
 stage deps 150 make --no-print-directory deps || echo "device-check: deps incomplete, trying the build anyway"
 stage configure 90 cmake --preset cuda || exit 1
 stage build 300 cmake --build build/cuda -j"$JOBS" --target horizon horizon_gpu_tests || exit 1
-# The gpu tests: exit 77 means "no device" — a failure here, since this script is for a GPU machine.
+# The gpu tests (all of horizon_gpu_tests: diffusion's device engine and mechanics' cuFFT convolution, operator and
+# glass example; ctest gpu.backend, gpu.mechanics-convolution, gpu.mechanics): exit 77 means "no device" — a failure
+# here, since this script is for a GPU machine.
 stage gpu-tests 150 build/cuda/tests/horizon_gpu_tests || true
 
 # Timing: the 3D example's step (inverse-square kernel, cutout, EC + Euler: the fused path) at N^3, cpu vs cuda.

@@ -367,6 +367,8 @@ void Constraints::apply(double* u, double* also) const {
   }
 }
 
+void Constraints::apply_gamma(double* u) const { maps_.apply<double>(c_.data(), u, nullptr, threads_); }
+
 void Constraints::apply(float* u) const {
   maps_.apply<float>(c_.data(), u, nullptr, threads_);
   for (std::int64_t n : gap_) u[n] = 0.0f;

@@ -9,7 +9,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <omp.h>
+
 #include "horizon/core/errors.hpp"
+#include "horizon/engine/cuda_convolution.hpp"
 
 namespace horizon::mechanics {
 namespace {
@@ -62,7 +65,7 @@ class Operator::Impl {
  public:
   virtual ~Impl() = default;
   virtual void set_mask(const double* lambda) = 0;
-  virtual void force_and_energy(const ConstFields& u, const Fields& f, double* W) = 0;
+  virtual void force_and_energy(const ConstFields& u, const Fields& f, double* W, const RowHook* hook) = 0;
   virtual void precondition(const ConstFields& r, const Fields& z) = 0;
   virtual double max_frequency(double rho) = 0;
   virtual void bond_count(const double* lambda, double* out) = 0;
@@ -79,21 +82,27 @@ class FftOperator final : public Operator::Impl {
  public:
   FftOperator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads);
   void set_mask(const double* lambda) override;
-  void force_and_energy(const ConstFields& u, const Fields& f, double* W) override;
+  void force_and_energy(const ConstFields& u, const Fields& f, double* W, const RowHook* hook) override;
   void precondition(const ConstFields& r, const Fields& z) override;
   double max_frequency(double rho) override;
   void bond_count(const double* lambda, double* out) override;
 
  private:
   using Buffer = engine::BasicAlignedBuffer<T>;
-  // The stages of force_and_energy: S_j = FFT(lambda u_j); theta and FFT(lambda theta) (state-based); T_i = the
-  // C-weighted sums (+ the theta term when fused); P = sum_ij C_ij * (lambda u_i u_j) for W; f (and W) pointwise; the
+  // The stages of force_and_energy: S_j = FFT(lambda u_j); theta and FFT(lambda theta) (state-based); S_i <- the
+  // C-weighted sums, in place (+ the theta term when fused); P = sum_ij C_ij * (lambda u_i u_j) for W; f (and W) pointwise; the
   // alpha lambda A_i * (lambda theta) term added to f when W was wanted.
   void lambda_u_spectra(const ConstFields& u);
   T* dilatation(const ConstFields& u);
   void combine(const T* Th, bool fuse_theta);
+  template <int D, bool Fuse>
+  void combine_pass(const T* Th);
   T* energy_products(const ConstFields& u);
-  void pointwise(const ConstFields& u, const Fields& f, double* W, const T* P);
+  template <int NG, bool First>
+  void accumulate_products(T* acc, T* const* Y, const T* const* M, const double* w) const;
+  void pointwise(const ConstFields& u, const Fields& f, double* W, const T* P, const RowHook* hook);
+  template <int D, bool SB, bool WithW>
+  void pointwise_pass(const ConstFields& u, const Fields& f, double* W, const T* P, const RowHook* hook);
   void add_theta_force(const Fields& f, const T* Th);
   void forward(const T* in, T* spec);
   void backward(T* spec, T* out);
@@ -103,9 +112,10 @@ class FftOperator final : public Operator::Impl {
   const T* C(int p) const;
   const T* A(int i) const;
   // body(b, e) on the index range [b, e) of every live row (in parallel); the `zero` arrays (T and double) set to 0 on
-  // the dead rows, where every product with lambda vanishes.
+  // the dead rows, where every product with lambda vanishes; then `hook` (if any) on every row, live or dead.
   template <class Body>
-  void rows_pass(Body&& body, std::array<T*, 3> zero, std::array<double*, 4> zero_d = {}) const;
+  void rows_pass(Body&& body, std::array<T*, 3> zero, std::array<double*, 4> zero_d = {},
+                 const RowHook* hook = nullptr) const;
 
   const MechanicsSpec& spec_;
   const engine::Decomposition& decomp_;
@@ -121,6 +131,7 @@ class FftOperator final : public Operator::Impl {
   std::vector<Buffer> a_;                  // d fields A_i * lambda (state-based)
   Buffer theta_;
   std::vector<std::int64_t> live_rows_, dead_rows_;  // owned rows (j + ny l) with / without a node of lambda != 0
+  std::array<double*, 4> zeroed_ = {};  // the f and W arrays set to 0 on the dead rows of the current mask
   std::vector<double> c0_;                 // the k = 0 symbols of C_ij (scaled)
 };
 
@@ -144,10 +155,13 @@ const T* FftOperator<T>::A(int i) const {
 template <class T>
 FftOperator<T>::FftOperator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads)
     : spec_(spec), decomp_(decomposition), dim_(spec.dim()), threads_(threads) {
-  if constexpr (std::is_same_v<T, double>) {
+  if (spec.backend == engine::Backend::cuda) {
+    // cuFFT on the device, host arrays in the serial layout (the decomposition is serial); stub without CUDA.
+    conv_ = engine::make_cuda_convolution<T>(decomp_.owned());
+  } else if constexpr (std::is_same_v<T, double>) {
     conv_ = decomp_.convolution(threads, spec.planner, false);
   } else {
-    if (decomp_.name() != "serial") throw RuntimeError("precision: float runs on the cpu backend only");
+    if (decomp_.name() != "serial") throw RuntimeError("precision: float runs on the cpu and cuda backends only");
     conv_ = engine::make_serial_convolution<float>(decomp_.owned(), threads, spec.planner);
   }
   owned_ = decomp_.owned();
@@ -246,6 +260,7 @@ void FftOperator<T>::backward(T* spec, T* out) {
 template <class T>
 void FftOperator<T>::set_mask(const double* lambda) {
   lambda_ = lambda;
+  zeroed_ = {};
   // Rows of the owned box with a bonded node (live) and without (dead: every product with lambda is 0 there).
   live_rows_.clear();
   dead_rows_.clear();
@@ -287,7 +302,8 @@ void FftOperator<T>::set_mask(const double* lambda) {
 
 template <class T>
 template <class Body>
-void FftOperator<T>::rows_pass(Body&& body, std::array<T*, 3> zero, std::array<double*, 4> zero_d) const {
+void FftOperator<T>::rows_pass(Body&& body, std::array<T*, 3> zero, std::array<double*, 4> zero_d,
+                               const RowHook* hook) const {
   const std::int64_t nx = owned_.cells[0], px = owned_.padded_x();
   const std::int64_t nl = std::int64_t(live_rows_.size()), nd = std::int64_t(dead_rows_.size());
 #pragma omp parallel num_threads(threads_)
@@ -296,6 +312,7 @@ void FftOperator<T>::rows_pass(Body&& body, std::array<T*, 3> zero, std::array<d
     for (std::int64_t k = 0; k < nl; ++k) {
       const std::int64_t b = live_rows_[std::size_t(k)] * px;
       body(b, b + nx);
+      if (hook) (*hook)(omp_get_thread_num(), off_ + b, off_ + b + nx);
     }
 #pragma omp for schedule(static)
     for (std::int64_t k = 0; k < nd; ++k) {
@@ -304,20 +321,25 @@ void FftOperator<T>::rows_pass(Body&& body, std::array<T*, 3> zero, std::array<d
         if (z) std::fill(z + b, z + b + nx, T(0));
       for (double* z : zero_d)
         if (z) std::fill(z + b, z + b + nx, 0.0);
+      if (hook) (*hook)(omp_get_thread_num(), off_ + b, off_ + b + nx);
     }
   }
 }
 
 template <class T>
-void FftOperator<T>::force_and_energy(const ConstFields& u, const Fields& f, double* W) {
+void FftOperator<T>::force_and_energy(const ConstFields& u, const Fields& f, double* W, const RowHook* hook) {
   if (!lambda_) throw std::logic_error("Operator::force before set_mask");
   const bool sb = spec_.state_based();
   lambda_u_spectra(u);
   T* Th = sb ? dilatation(u) : nullptr;
   combine(Th, sb && !W);
   const T* P = W ? energy_products(u) : nullptr;
-  pointwise(u, f, W, P);
-  if (W && sb) add_theta_force(f, Th);
+  const bool late = W && sb;  // f is final only after add_theta_force
+  pointwise(u, f, W, P, late ? nullptr : hook);
+  if (late) {
+    add_theta_force(f, Th);
+    if (hook) rows_pass([](std::int64_t, std::int64_t) {}, {nullptr, nullptr, nullptr}, {}, hook);
+  }
 }
 
 // S_j = FFT(lambda u_j): the products for every j in one pass, then the forward transforms.
@@ -372,58 +394,74 @@ T* FftOperator<T>::dilatation(const ConstFields& u) {
   return Th;
 }
 
-// T_i = sum_j C_ij S_j (+ alpha A_i * (lambda theta) when fuse_theta), all i in one pass over the spectrum, then the
-// backward transforms: T_i holds G_i (+ the theta term) on the real nodes.
+// S_i <- sum_j C_ij S_j (+ alpha A_i * (lambda theta) when fuse_theta), all i in one pass over the spectrum and in place,
+// then the backward transforms: S_i (i < d) holds G_i (+ the theta term) on the real nodes.
 template <class T>
 void FftOperator<T>::combine(const T* Th, bool fuse_theta) {
-  const int d = dim_;
+  switch (dim_ * 2 + (fuse_theta ? 1 : 0)) {
+    case 2: combine_pass<1, false>(Th); break;
+    case 3: combine_pass<1, true>(Th); break;
+    case 4: combine_pass<2, false>(Th); break;
+    case 5: combine_pass<2, true>(Th); break;
+    case 6: combine_pass<3, false>(Th); break;
+    default: combine_pass<3, true>(Th); break;
+  }
+  for (int i = 0; i < dim_; ++i) backward(S_[std::size_t(i)].data(), S_[std::size_t(i)].data());
+}
+
+// The pass of combine() for a fixed dimension (loops unrolled, the symbol pointers in registers, vectorised over k).
+template <class T>
+template <int D, bool Fuse>
+void FftOperator<T>::combine_pass(const T* Th) {
   const std::int64_t ns = ns_;
   const double alpha = spec_.k.alpha;
-  const T* Sp[3] = {S_[0].data(), d > 1 ? S_[1].data() : nullptr, d > 2 ? S_[2].data() : nullptr};
-  T* Tp[3] = {T_[0].data(), d > 1 ? T_[1].data() : nullptr, d > 2 ? T_[2].data() : nullptr};
-  const T* Cm[3][3] = {};
-  for (int i = 0; i < d; ++i)
-    for (int j = 0; j < d; ++j) Cm[i][j] = C(idx(i, j));
-  const T* As[3] = {};
-  if (fuse_theta)
-    for (int i = 0; i < d; ++i) As[i] = A(i);
-#pragma omp parallel for num_threads(threads_) schedule(static)
+  T* Sp[D];
+  const T* Cm[D][D];
+  const T* As[D];
+  for (int i = 0; i < D; ++i) {
+    Sp[i] = S_[std::size_t(i)].data();
+    As[i] = Fuse ? A(i) : nullptr;
+    for (int j = 0; j < D; ++j) Cm[i][j] = C(idx(i, j));
+  }
+#pragma omp parallel for simd num_threads(threads_) schedule(static)
   for (std::int64_t k = 0; k < ns; ++k) {
-    double sr[3], si[3];
-    for (int j = 0; j < d; ++j) {
-      sr[j] = Sp[j][2 * k];
-      si[j] = Sp[j][2 * k + 1];
+    double sr[D], si[D], tr[D], ti[D];
+    for (int j = 0; j < D; ++j) {
+      sr[j] = double(Sp[j][2 * k]);
+      si[j] = double(Sp[j][2 * k + 1]);
     }
-    for (int i = 0; i < d; ++i) {
+    for (int i = 0; i < D; ++i) {
       double re = 0, im = 0;
-      for (int j = 0; j < d; ++j) {
-        const double m = Cm[i][j][k];
+      for (int j = 0; j < D; ++j) {
+        const double m = double(Cm[i][j][k]);
         re += m * sr[j];
         im += m * si[j];
       }
-      if (fuse_theta) {
-        const double a = alpha * As[i][k];
-        re += a * Th[2 * k + 1];
-        im -= a * Th[2 * k];
+      if constexpr (Fuse) {
+        const double a = alpha * double(As[i][k]);
+        re += a * double(Th[2 * k + 1]);
+        im -= a * double(Th[2 * k]);
       }
-      Tp[i][2 * k] = T(re);
-      Tp[i][2 * k + 1] = T(im);
+      tr[i] = re;
+      ti[i] = im;
+    }
+    for (int i = 0; i < D; ++i) {  // in place: the lines just read take the result (no write-allocate of a third set)
+      Sp[i][2 * k] = T(tr[i]);
+      Sp[i][2 * k + 1] = T(ti[i]);
     }
   }
-  for (int i = 0; i < d; ++i) backward(Tp[i], Tp[i]);
 }
 
-// P = sum_ij C_ij * (lambda u_i u_j) (for W) on the real nodes: the spent spectra (all but lambda theta's) hold up to
+// P = sum_ij C_ij * (lambda u_i u_j) (for W) on the real nodes: T_ and the scratch spectrum hold up to
 // three products at a time, formed in one pass and combined into the first spectrum in one pass over the spectrum.
 template <class T>
 T* FftOperator<T>::energy_products(const ConstFields& u) {
   const int d = dim_;
-  const std::int64_t ns = ns_;
   const double* lam = lambda_ + off_;
   const bool sb = spec_.state_based();
-  std::vector<T*> spare;
-  for (int j = 0; j < int(S_.size()); ++j)
-    if (!(sb && j == d)) spare.push_back(S_[std::size_t(j)].data());
+  std::vector<T*> spare;  // not G_i (S_0..S_d-1) nor lambda theta's spectrum (S_d, state-based)
+  for (auto& t : T_) spare.push_back(t.data());
+  for (int j = sb ? d + 1 : d; j < int(S_.size()); ++j) spare.push_back(S_[std::size_t(j)].data());
   T* acc = spare[0];
   const int G = std::min(3, int(spare.size()) - 1);
   std::vector<std::array<int, 2>> pairs;
@@ -450,66 +488,118 @@ T* FftOperator<T>::energy_products(const ConstFields& u) {
     }, {Y[0], Y[1], Y[2]});
     for (int g = 0; g < ng; ++g) forward(Y[g], Y[g]);
     const bool first = p0 == 0;
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t k = 0; k < ns; ++k) {
-      double re = 0, im = 0;
-      for (int g = 0; g < ng; ++g) {
-        re += w[g] * double(M[g][k]) * double(Y[g][2 * k]);
-        im += w[g] * double(M[g][k]) * double(Y[g][2 * k + 1]);
-      }
-      if (first) {
-        acc[2 * k] = T(re);
-        acc[2 * k + 1] = T(im);
-      } else {
-        acc[2 * k] = T(double(acc[2 * k]) + re);
-        acc[2 * k + 1] = T(double(acc[2 * k + 1]) + im);
-      }
+    switch (ng * 2 + (first ? 1 : 0)) {
+      case 2: accumulate_products<1, false>(acc, Y, M, w); break;
+      case 3: accumulate_products<1, true>(acc, Y, M, w); break;
+      case 4: accumulate_products<2, false>(acc, Y, M, w); break;
+      case 5: accumulate_products<2, true>(acc, Y, M, w); break;
+      case 6: accumulate_products<3, false>(acc, Y, M, w); break;
+      default: accumulate_products<3, true>(acc, Y, M, w); break;
     }
   }
   backward(acc, acc);
   return acc;
 }
 
+// acc (=|+=) sum_g w_g M_g Y_g over the spectrum, for NG products (unrolled, vectorised over k).
+template <class T>
+template <int NG, bool First>
+void FftOperator<T>::accumulate_products(T* acc, T* const* Y, const T* const* M, const double* w) const {
+  const std::int64_t ns = ns_;
+  const T* y[NG];
+  const T* m[NG];
+  double wg[NG];
+  for (int g = 0; g < NG; ++g) {
+    y[g] = Y[g];
+    m[g] = M[g];
+    wg[g] = w[g];
+  }
+#pragma omp parallel for simd num_threads(threads_) schedule(static)
+  for (std::int64_t k = 0; k < ns; ++k) {
+    double re = 0, im = 0;
+    for (int g = 0; g < NG; ++g) {
+      re += wg[g] * double(m[g][k]) * double(y[g][2 * k]);
+      im += wg[g] * double(m[g][k]) * double(y[g][2 * k + 1]);
+    }
+    if constexpr (First) {
+      acc[2 * k] = T(re);
+      acc[2 * k + 1] = T(im);
+    } else {
+      acc[2 * k] = T(double(acc[2 * k]) + re);
+      acc[2 * k + 1] = T(double(acc[2 * k + 1]) + im);
+    }
+  }
+}
+
 // The pointwise pass: f_i = lambda (T_i - sum_j B_ij u_j) + alpha lambda theta a_i; W (when wanted, from P); 0 on the
 // dead rows.
 template <class T>
-void FftOperator<T>::pointwise(const ConstFields& u, const Fields& f, double* W, const T* P) {
-  const int d = dim_;
+void FftOperator<T>::pointwise(const ConstFields& u, const Fields& f, double* W, const T* P, const RowHook* hook) {
+  const bool sb = spec_.state_based();
+  switch (dim_ * 4 + (sb ? 2 : 0) + (W ? 1 : 0)) {
+    case 4: pointwise_pass<1, false, false>(u, f, W, P, hook); break;
+    case 5: pointwise_pass<1, false, true>(u, f, W, P, hook); break;
+    case 6: pointwise_pass<1, true, false>(u, f, W, P, hook); break;
+    case 7: pointwise_pass<1, true, true>(u, f, W, P, hook); break;
+    case 8: pointwise_pass<2, false, false>(u, f, W, P, hook); break;
+    case 9: pointwise_pass<2, false, true>(u, f, W, P, hook); break;
+    case 10: pointwise_pass<2, true, false>(u, f, W, P, hook); break;
+    case 11: pointwise_pass<2, true, true>(u, f, W, P, hook); break;
+    case 12: pointwise_pass<3, false, false>(u, f, W, P, hook); break;
+    case 13: pointwise_pass<3, false, true>(u, f, W, P, hook); break;
+    case 14: pointwise_pass<3, true, false>(u, f, W, P, hook); break;
+    default: pointwise_pass<3, true, true>(u, f, W, P, hook); break;
+  }
+}
+
+// The pass of pointwise() for a fixed dimension, model and output (loops unrolled, vectorised along the row).
+template <class T>
+template <int D, bool SB, bool WithW>
+void FftOperator<T>::pointwise_pass(const ConstFields& u, const Fields& f, double* W, const T* P,
+                                    const RowHook* hook) {
   const std::int64_t off = off_;
   const double* lam = lambda_ + off;
-  const bool sb = spec_.state_based();
   const double alpha = spec_.k.alpha;
-  const double wth = sb ? alpha * spec_.k.m / (2.0 * d) : 0.0;
-  const T* Bp[3][3] = {};
-  for (int i = 0; i < d; ++i)
-    for (int j = 0; j < d; ++j) Bp[i][j] = B_[std::size_t(idx(i, j))].data();
-  const T* Tp[3] = {T_[0].data(), d > 1 ? T_[1].data() : nullptr, d > 2 ? T_[2].data() : nullptr};
-  const double* up[3] = {u[0] + off, d > 1 ? u[1] + off : nullptr, d > 2 ? u[2] + off : nullptr};
-  double* fp[3] = {f[0] + off, d > 1 ? f[1] + off : nullptr, d > 2 ? f[2] + off : nullptr};
-  const T* ap[3] = {};
-  if (sb)
-    for (int i = 0; i < d; ++i) ap[i] = a_[std::size_t(i)].data();
-  const T* th = sb ? theta_.data() : nullptr;
-  double* Wp = W ? W + off : nullptr;
+  const double wth = SB ? alpha * spec_.k.m / (2.0 * D) : 0.0;
+  const T* Bp[D][D];
+  const T* Tp[D];  // G_i (combine)
+  const double* up[D];
+  double* fp[D];
+  const T* ap[D];
+  for (int i = 0; i < D; ++i) {
+    for (int j = 0; j < D; ++j) Bp[i][j] = B_[std::size_t(idx(i, j))].data();
+    Tp[i] = S_[std::size_t(i)].data();
+    up[i] = u[std::size_t(i)] + off;
+    fp[i] = f[std::size_t(i)] + off;
+    ap[i] = SB ? a_[std::size_t(i)].data() : nullptr;
+  }
+  const T* th = SB ? theta_.data() : nullptr;
+  double* Wp = WithW ? W + off : nullptr;
+  std::array<double*, 4> zero = {nullptr, nullptr, nullptr, Wp};  // f and W on the dead rows
+  for (int i = 0; i < D; ++i) zero[std::size_t(i)] = fp[i];
+  if (zero == zeroed_) zero = {};  // still 0 there since the last call (same arrays, same mask)
+  else zeroed_ = zero;
   rows_pass([&](std::int64_t b, std::int64_t e) {
+#pragma omp simd
     for (std::int64_t q = b; q < e; ++q) {
       const double l = lam[q];
-      double uq[3] = {0, 0, 0};
-      for (int j = 0; j < d; ++j) uq[j] = up[j][q];
+      double uq[D];
+      for (int j = 0; j < D; ++j) uq[j] = up[j][q];
       double uG = 0, uBu = 0;
-      for (int i = 0; i < d; ++i) {
+      for (int i = 0; i < D; ++i) {
         double bu = 0;
-        for (int j = 0; j < d; ++j) bu += double(Bp[i][j][q]) * uq[j];
+        for (int j = 0; j < D; ++j) bu += double(Bp[i][j][q]) * uq[j];
         const double g = double(Tp[i][q]);
         double fi = l * (g - bu);
-        if (sb) fi += alpha * l * double(th[q]) * double(ap[i][q]);
+        if constexpr (SB) fi += alpha * l * double(th[q]) * double(ap[i][q]);
         fp[i][q] = fi;
         uG += uq[i] * g;
         uBu += uq[i] * bu;
       }
-      if (Wp) Wp[q] = 0.25 * l * (double(P[q]) - 2.0 * uG + uBu) + (sb ? wth * double(th[q]) * double(th[q]) : 0.0);
+      if constexpr (WithW)
+        Wp[q] = 0.25 * l * (double(P[q]) - 2.0 * uG + uBu) + (SB ? wth * double(th[q]) * double(th[q]) : 0.0);
     }
-  }, {nullptr, nullptr, nullptr}, {fp[0], fp[1], fp[2], Wp});
+  }, {nullptr, nullptr, nullptr}, zero, hook);
 }
 
 // f_i += alpha lambda A_i * (lambda theta): the term kept out of T_i when W was wanted (T_i's G_i enters W alone).
@@ -536,6 +626,7 @@ void FftOperator<T>::add_theta_force(const Fields& f, const T* Th) {
 
 template <class T>
 void FftOperator<T>::bond_count(const double* lambda, double* out) {
+  zeroed_ = {};
   T* s = S_[0].data();
   std::transform(lambda + off_, lambda + off_ + np_, s, [](double v) { return T(v); });
   forward(s, s);
@@ -602,6 +693,7 @@ double FftOperator<T>::max_frequency(double rho) {
 
 template <class T>
 void FftOperator<T>::precondition(const ConstFields& r, const Fields& z) {
+  zeroed_ = {};  // z may be a force array of the next call
   const int d = dim_;
   if (c0_.empty()) max_frequency(1.0);
   const double N = double(decomp_.global().nodes());
@@ -647,7 +739,7 @@ void FftOperator<T>::precondition(const ConstFields& r, const Fields& z) {
 }
 
 Operator::Operator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads)
-    : dim_(spec.dim()), precision_(spec.precision) {
+    : dim_(spec.dim()), threads_(threads), precision_(spec.precision) {
   if (precision_ == engine::Precision::f32) impl_ = std::make_unique<FftOperator<float>>(spec, decomposition, threads);
   else impl_ = std::make_unique<FftOperator<double>>(spec, decomposition, threads);
 }
@@ -656,8 +748,12 @@ Operator::~Operator() = default;
 
 void Operator::set_mask(const double* lambda) { impl_->set_mask(lambda); }
 const double* Operator::mask() const { return impl_->lambda_; }
-void Operator::force(const ConstFields& u, const Fields& f) { impl_->force_and_energy(u, f, nullptr); }
-void Operator::force_and_energy(const ConstFields& u, const Fields& f, double* W) { impl_->force_and_energy(u, f, W); }
+void Operator::force(const ConstFields& u, const Fields& f, const RowHook* hook) {
+  impl_->force_and_energy(u, f, nullptr, hook);
+}
+void Operator::force_and_energy(const ConstFields& u, const Fields& f, double* W, const RowHook* hook) {
+  impl_->force_and_energy(u, f, W, hook);
+}
 void Operator::precondition(const ConstFields& r, const Fields& z) { impl_->precondition(r, z); }
 double Operator::max_frequency(double rho) { return impl_->max_frequency(rho); }
 double Operator::kappa0() const { return impl_->kappa0_; }

@@ -26,10 +26,11 @@ const schema::Schema& mechanics_schema() {
       range(key("threads", Type::integer, "0", "threads for FFTW and OpenMP, 0 = all CPUs (CLI --threads overrides)"), 0,
             kMaxThreads),
       choice("precision", {"double", "float"}, "double",
-             "float: the force's FFT path in float (fftwf; u, v, f, W and the energies stay double), time.integrator "
-             "verlet, cpu backend"),
+             "float: the force's FFT path in float (fftwf, cuFFT R2C/C2R on cuda; u, v, f, W and the energies stay "
+             "double), time.integrator verlet, cpu or cuda backend"),
       choice("backend", {"auto", "cpu", "mpi", "cuda"}, "auto",
-             "auto = mpi under mpirun with several ranks, else cpu; cuda is not yet supported for mechanics (an input error)"),
+             "auto = mpi under mpirun with several ranks, else cpu; cuda = the transforms on the GPU (cuFFT, one "
+             "process; the pointwise passes and the steps stay on the host; CUDA builds only)"),
       required("material", Type::map, "the peridynamic solid"),
       choice("material.model", {"bond_based", "state_based"}, "bond_based",
              "bond_based: linearised micro-elastic (PMB) solid, nu fixed (1/4 in 3D and 2D plane strain, 1/3 in 2D plane "

@@ -322,8 +322,8 @@ void read_outputs(const DeckNode& root, MechanicsSpec& s) {
 
 void read_backend(const DeckNode& root, MechanicsSpec& s) {
   s.backend_name = root.choice("backend");
-  if (s.backend_name == "cuda")
-    root.fail_at("backend", "backend cuda is not yet supported for problem: mechanics (use cpu, or mpi under mpirun)");
+  // cuda: not compiled in, or several MPI ranks, is an input error here (as for diffusion); no usable device is a
+  // runtime error when the operator makes its cuFFT plans (engine::make_cuda_convolution).
   std::string why;
   s.backend = engine::resolve_backend(s.backend_name, parallel::size(), why);
   if (why.empty() && s.backend == engine::Backend::mpi) {
@@ -333,8 +333,8 @@ void read_backend(const DeckNode& root, MechanicsSpec& s) {
       why = fmt::format("{} ranks for {} planes (slabs need ranks <= planes)", parallel::size(), planes);
   }
   if (!why.empty()) root.fail_at("backend", fmt::format("backend {}: {}", s.backend_name, why));
-  if (s.precision == engine::Precision::f32 && s.backend != engine::Backend::cpu)
-    root.fail_at("precision", "precision: float runs on the cpu backend only (use precision: double with mpi)");
+  if (s.precision == engine::Precision::f32 && s.backend == engine::Backend::mpi)
+    root.fail_at("precision", "precision: float runs on the cpu and cuda backends only (use precision: double with mpi)");
 }
 
 void preflight(const DeckNode& root, MechanicsSpec& s) {
@@ -428,6 +428,7 @@ void complete(MechanicsSpec& s) {
   MechanicsSpec tmp = s;
   tmp.planner = engine::Planner::estimate;
   tmp.precision = engine::Precision::f64;  // the stability limit from the double symbol
+  tmp.backend = engine::Backend::cpu;       // serial FFTW here on every backend (a cuda deck reads without a device)
   auto dec = engine::make_serial_decomposition(tmp.grid);
   Operator op(tmp, *dec, 1);
   s.k.beta = op.beta();

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <omp.h>
+
 #include "horizon/core/errors.hpp"
 #include "horizon/engine/krylov.hpp"
 #include "horizon/mechanics/system.hpp"
@@ -26,16 +28,27 @@ std::array<double, 2> energies(System& sys, State& st) {
 
 namespace {
 
+// Partial sums of the second kick (per thread; padded to a cache line so that threads do not share one).
+struct alignas(64) KickSums {
+  double kin = 0, work = 0, uf = 0, ff = 0, ws = 0;
+  std::int64_t broken = 0;
+  KickSums& operator+=(const KickSums& o) {
+    kin += o.kin;
+    work += o.work;
+    uf += o.uf;
+    ff += o.ff;
+    ws += o.ws;
+    broken += o.broken;
+    return *this;
+  }
+};
+
 class Verlet final : public Stepper {
  public:
   explicit Verlet(System& sys) : sys_(sys) {}
 
   void start(State* s, double t0) override {
-    build_runs();
-    sys_.set_time(t0);
-    sys_.constrain(s->uf());
-    sys_.op().set_mask(s->lambda.data());
-    evaluate(*s, t0);
+    resume(s, t0);
     s->fracture = 0;
     s->external_work = 0;
   }
@@ -46,91 +59,63 @@ class Verlet final : public Stepper {
     sys_.constrain(s->uf());
     sys_.op().set_mask(s->lambda.data());
     evaluate(*s, t0);
+    mark_body_runs(*s);
   }
 
   void step(State* s, double& t, double& dt) override {
     const auto clock0 = std::chrono::steady_clock::now();
     const double fft0 = sys_.op().fft_seconds();
     const double h = dt, rho = sys_.spec().material.rho;
-    const int d = sys_.dim();
     const std::int64_t nr = std::int64_t(runs_.size());
     const int th = sys_.threads();
-    const bool body = sys_.has_body_force();
     double work = 0;
-    // Kick and drift over the runs of consecutive free nodes; the work of the body force over the drift (trapezoid in
-    // time, first half here).
-#pragma omp parallel for num_threads(th) reduction(+ : work) schedule(static)
-    for (std::int64_t r = 0; r < nr; ++r) {
-      const std::int64_t b0 = runs_[std::size_t(r)][0], e0 = runs_[std::size_t(r)][1];
-      for (int c = 0; c < d; ++c) {
-        double* v = s->v[std::size_t(c)].data();
-        double* u = s->u[std::size_t(c)].data();
-        const double* f = s->f[std::size_t(c)].data();
-        const double* bf = body ? s->b[std::size_t(c)].data() : nullptr;
-#pragma omp simd reduction(+ : work)
-        for (std::int64_t n = b0; n < e0; ++n) {
-          const double bc = body ? bf[n] : 0.0;
-          v[n] += 0.5 * h * (f[n] + bc) / rho;
-          u[n] += h * v[n];
-          work += 0.5 * bc * h * v[n];
-        }
-      }
+    // Kick and drift over the runs of consecutive free nodes. (Riding on the force's first pass instead, row by row
+    // before it reads u, was measured slower: more streams in one pass.)
+#pragma omp parallel num_threads(th) reduction(+ : work)
+    {
+      const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+      const std::int64_t chunk = (nr + nt - 1) / nt, r0 = std::min(nr, tid * chunk), r1 = std::min(nr, r0 + chunk);
+      if (r1 > r0) drift(*s, h, r0, r1, work);
     }
     sys_.set_time(t + h);
-    sys_.constrain(s->uf());
-    // When the free nodes are all of Omega (no pinned node on any rank) the energy sums (-1/2 u.f or W, |f|^2) and,
-    // with fracture, the breaking test ride on the second kick's pass.
+    sys_.constrain(s->uf(), /*lambda_zero=*/true);
+    // When the free nodes are all of Omega (no pinned node on any rank) the second kick, the energy sums (-1/2 u.f or
+    // W, |f|^2) and, with fracture, the breaking test ride on the force's last pass, row by row while f is in cache
+    // (Operator RowHook); else they are a pass of their own after it.
     const bool fused = fused_;
-    const bool fracture = sys_.spec().fracture(), with_w = fracture || sys_.constrained();
-    evaluate(*s, t + h, !fused);
-    const double* W = with_w ? s->W.data() : nullptr;
-    double* lam = s->lambda.data();
-    const bool test = fused && fracture;
-    const double wc = fracture ? sys_.spec().w_critical() : 0.0;
-    double kin = 0, work2 = 0, uf = 0, ff = 0, ws = 0;
-    std::int64_t broken = 0;
-#pragma omp parallel for num_threads(th) reduction(+ : kin, work2, uf, ff, ws, broken) schedule(static)
-    for (std::int64_t r = 0; r < nr; ++r) {
-      const std::int64_t b0 = runs_[std::size_t(r)][0], e0 = runs_[std::size_t(r)][1];
-      for (int c = 0; c < d; ++c) {
-        double* v = s->v[std::size_t(c)].data();
-        const double* u = s->u[std::size_t(c)].data();
-        const double* f = s->f[std::size_t(c)].data();
-        const double* bf = body ? s->b[std::size_t(c)].data() : nullptr;
-#pragma omp simd reduction(+ : kin, work2, uf, ff)
-        for (std::int64_t n = b0; n < e0; ++n) {
-          const double bc = body ? bf[n] : 0.0;
-          const double v_half = v[n], fc = f[n];
-          const double vn = v_half + 0.5 * h * (fc + bc) / rho;
-          v[n] = vn;
-          kin += 0.5 * rho * vn * vn;
-          work2 += 0.5 * bc * h * v_half;
-          uf -= 0.5 * u[n] * fc;
-          ff += fc * fc;
-        }
+    const bool fracture = sys_.spec().fracture();
+    KickSums sum;
+    if (fused) {
+      for (KickSums& a : per_thread_) a = KickSums{};
+      const RowHook after = [&](int thread, std::int64_t begin, std::int64_t end) {
+        const auto [first, last] = runs_in(begin, end);
+        if (last > first) kick(*s, h, first, last, true, per_thread_[std::size_t(thread)]);
+      };
+      evaluate(*s, t + h, false, &after);
+      for (const KickSums& a : per_thread_) sum += a;
+    } else {
+      evaluate(*s, t + h, true);
+      std::vector<KickSums> part(static_cast<std::size_t>(th));
+#pragma omp parallel num_threads(th)
+      {
+        const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+        const std::int64_t chunk = (nr + nt - 1) / nt, r0 = std::min(nr, tid * chunk), r1 = std::min(nr, r0 + chunk);
+        if (r1 > r0) kick(*s, h, r0, r1, false, part[std::size_t(tid)]);
       }
-      if (W) {
-#pragma omp simd reduction(+ : ws)
-        for (std::int64_t n = b0; n < e0; ++n) ws += W[n];
-      }
-      if (test)
-        for (std::int64_t n = b0; n < e0; ++n)
-          if (lam[n] != 0.0 && W[n] >= wc) {
-            lam[n] = 0.0;
-            ++broken;
-          }
+      for (const KickSums& a : part) sum += a;
     }
     const double dv = sys_.local().cell_volume();
-    double e[6] = {kin * dv, work * dv, work2 * dv, uf * dv, ff * dv, ws * dv};
+    double e[6] = {sum.kin * dv, work * dv, sum.work * dv, sum.uf * dv, sum.ff * dv, sum.ws * dv};
     sys_.reduction().sum(e, 6);
     s->kinetic = e[0];
     s->external_work += e[1] + e[2];
+    const bool with_w = fracture || sys_.constrained();
     if (fused) {
       s->elastic = with_w ? e[5] : e[3];
       force_norm2_ = e[4];
     }
     s->shadow = s->kinetic + s->elastic - h * h / (8.0 * rho) * force_norm2_;
-    if (fracture) damage_update(*s, test ? &broken : nullptr);
+    if (fracture) damage_update(*s, fused ? &sum.broken : nullptr);
     t = t + h;
     ++steps_;
     step_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - clock0).count();
@@ -148,13 +133,14 @@ class Verlet final : public Stepper {
  private:
   // f = F(u; lambda) (and the body force) at time t; W too when fracture is on or the system is constrained; the
   // elastic energy and |f|^2 of the shadow energy.
-  void evaluate(State& s, double t, bool sums = true) {
+  // `hook`: a pass riding on the force's last pass (the fused second kick).
+  void evaluate(State& s, double t, bool sums = true, const RowHook* hook = nullptr) {
     (void)t;
     if (sys_.has_body_force()) sys_.body_force({s.b[0].data(), s.b[1].data(), s.b[2].data()});
     Operator& op = sys_.op();
     const bool with_w = sys_.spec().fracture() || sys_.constrained();
-    if (with_w) op.force_and_energy(s.uc(), s.ff(), s.W.data());
-    else op.force(s.uc(), s.ff());
+    if (with_w) op.force_and_energy(s.uc(), s.ff(), s.W.data(), hook);
+    else op.force(s.uc(), s.ff(), hook);
     ++applies_;
     if (sums) energy_terms(s, with_w);
     s.has_force = true;
@@ -210,8 +196,113 @@ class Verlet final : public Stepper {
     s.fracture += before - s.elastic;
   }
 
-  // The free nodes as runs [begin, end) of consecutive local indices (rows of the Omega box), for contiguous passes;
-  // fused_: no rank has a pinned node (collective, so that every rank takes the same reductions).
+  // The runs [first, last) within the local index range [begin, end) (a row of the box: runs never cross rows).
+  std::pair<std::int64_t, std::int64_t> runs_in(std::int64_t begin, std::int64_t end) const {
+    auto r0 = std::lower_bound(runs_.begin(), runs_.end(), begin,
+                               [](const std::array<std::int64_t, 2>& run, std::int64_t n) { return run[0] < n; });
+    std::int64_t first = std::int64_t(r0 - runs_.begin()), last = first;
+    while (last < std::int64_t(runs_.size()) && runs_[std::size_t(last)][0] < end) ++last;
+    return {first, last};
+  }
+
+  // The first kick and the drift over runs [first, last): v += h/2 (f + b)/rho, u += h v (the body force read only on
+  // runs where it is not 0); the body force's work over the first half of the drift into `work`.
+  void drift(State& s, double h, std::int64_t first, std::int64_t last, double& work) {
+    const int d = sys_.dim();
+    const double rho = sys_.spec().material.rho;
+    const bool body = sys_.has_body_force();
+    double w = 0;
+    for (std::int64_t r = first; r < last; ++r) {
+      const std::int64_t b0 = runs_[std::size_t(r)][0], e0 = runs_[std::size_t(r)][1];
+      const bool br = body && run_body_[std::size_t(r)];
+      for (int c = 0; c < d; ++c) {
+        double* v = s.v[std::size_t(c)].data();
+        double* u = s.u[std::size_t(c)].data();
+        const double* f = s.f[std::size_t(c)].data();
+        if (br) {
+          const double* bf = s.b[std::size_t(c)].data();
+#pragma omp simd reduction(+ : w)
+          for (std::int64_t n = b0; n < e0; ++n) {
+            v[n] += 0.5 * h * (f[n] + bf[n]) / rho;
+            u[n] += h * v[n];
+            w += 0.5 * bf[n] * h * v[n];
+          }
+        } else {
+#pragma omp simd
+          for (std::int64_t n = b0; n < e0; ++n) {
+            v[n] += 0.5 * h * f[n] / rho;
+            u[n] += h * v[n];
+          }
+        }
+      }
+    }
+    work += w;
+  }
+
+  // The second kick v += h/2 (f + b)/rho over runs [first, last) into `acc` (kinetic energy, the body force's work
+  // over the second half of the drift); with `sums` also -1/2 u.f, |f|^2, W and, with fracture, the breaking test
+  // (lambda = 0 where W >= W_c).
+  void kick(State& s, double h, std::int64_t first, std::int64_t last, bool sums, KickSums& acc) {
+    const int d = sys_.dim();
+    const double rho = sys_.spec().material.rho;
+    const bool body = sys_.has_body_force(), fracture = sys_.spec().fracture();
+    const double* W = fracture || sys_.constrained() ? s.W.data() : nullptr;
+    double* lam = s.lambda.data();
+    const double wc = fracture ? sys_.spec().w_critical() : 0.0;
+    double kin = 0, work = 0, uf = 0, ff = 0, ws = 0;
+    for (std::int64_t r = first; r < last; ++r) {
+      const std::int64_t b0 = runs_[std::size_t(r)][0], e0 = runs_[std::size_t(r)][1];
+      const bool br = body && run_body_[std::size_t(r)];
+      for (int c = 0; c < d; ++c) {
+        double* v = s.v[std::size_t(c)].data();
+        const double* u = s.u[std::size_t(c)].data();
+        const double* f = s.f[std::size_t(c)].data();
+        const double* bf = br ? s.b[std::size_t(c)].data() : nullptr;
+        if (br) {
+#pragma omp simd reduction(+ : kin, work)
+          for (std::int64_t n = b0; n < e0; ++n) {
+            const double v_half = v[n];
+            const double vn = v_half + 0.5 * h * (f[n] + bf[n]) / rho;
+            v[n] = vn;
+            kin += 0.5 * rho * vn * vn;
+            work += 0.5 * bf[n] * h * v_half;
+          }
+        } else {
+#pragma omp simd reduction(+ : kin)
+          for (std::int64_t n = b0; n < e0; ++n) {
+            const double vn = v[n] + 0.5 * h * f[n] / rho;
+            v[n] = vn;
+            kin += 0.5 * rho * vn * vn;
+          }
+        }
+        if (sums) {
+#pragma omp simd reduction(+ : uf, ff)
+          for (std::int64_t n = b0; n < e0; ++n) {
+            uf -= 0.5 * u[n] * f[n];
+            ff += f[n] * f[n];
+          }
+        }
+      }
+      if (sums && W) {
+#pragma omp simd reduction(+ : ws)
+        for (std::int64_t n = b0; n < e0; ++n) ws += W[n];
+      }
+      if (sums && fracture)
+        for (std::int64_t n = b0; n < e0; ++n)
+          if (lam[n] != 0.0 && W[n] >= wc) {
+            lam[n] = 0.0;
+            ++acc.broken;
+          }
+    }
+    acc.kin += kin;
+    acc.work += work;
+    acc.uf += uf;
+    acc.ff += ff;
+    acc.ws += ws;
+  }
+
+  // The free nodes as runs [begin, end) of consecutive local indices (within one row of the box), for contiguous
+  // passes; fused_: no rank has a pinned node (collective, so that every rank takes the same reductions).
   void build_runs() {
     runs_.clear();
     for (std::int64_t n : sys_.free_nodes()) {
@@ -219,10 +310,26 @@ class Verlet final : public Stepper {
       else runs_.push_back({n, n + 1});
     }
     fused_ = sys_.reduction().sum(std::int64_t(sys_.pinned_nodes().size())) == 0;
+    per_thread_.assign(std::size_t(std::max(sys_.op().threads(), 1)), KickSums{});
+    run_body_.assign(runs_.size(), 1);
+  }
+
+  // The runs on which the body force is not 0 (all of them when it depends on t): the kicks read b there only.
+  void mark_body_runs(const State& s) {
+    run_body_.assign(runs_.size(), 1);
+    if (!sys_.has_body_force() || sys_.body_force_depends_on_time()) return;
+    for (std::size_t r = 0; r < runs_.size(); ++r) {
+      bool any = false;
+      for (int c = 0; c < sys_.dim() && !any; ++c)
+        for (std::int64_t n = runs_[r][0]; n < runs_[r][1] && !any; ++n) any = s.b[std::size_t(c)][n] != 0.0;
+      run_body_[r] = any;
+    }
   }
 
   System& sys_;
   std::vector<std::array<std::int64_t, 2>> runs_;
+  std::vector<char> run_body_;       // per run: the body force is not 0 somewhere on it
+  std::vector<KickSums> per_thread_;  // the fused kick's partial sums, one per operator thread
   bool fused_ = false;
   std::int64_t applies_ = 0, steps_ = 0, mask_updates_ = 0;
   double force_norm2_ = 0, step_seconds_ = 0, step_fft_seconds_ = 0;

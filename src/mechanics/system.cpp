@@ -266,12 +266,13 @@ void System::set_time(double t) {
   }
 }
 
-void System::constrain(const Fields& u) {
+void System::constrain(const Fields& u, bool lambda_zero) {
   for (std::size_t k = 0; k < pinned_.size(); ++k)
     for (int c = 0; c < dim(); ++c) u[std::size_t(c)][pinned_[k]] = pinned_value_[k][std::size_t(c)];
   for (int c = 0; c < dim(); ++c) {
     if (exchange_) exchange_->exchange(u[std::size_t(c)]);
-    cons_[std::size_t(c)]->apply(u[std::size_t(c)]);
+    if (lambda_zero) cons_[std::size_t(c)]->apply_gamma(u[std::size_t(c)]);
+    else cons_[std::size_t(c)]->apply(u[std::size_t(c)]);
   }
   apply_coupling(u);
 }

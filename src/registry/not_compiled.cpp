@@ -2,6 +2,7 @@
 #include "horizon/core/errors.hpp"
 #include "horizon/diffusion/device_engine.hpp"
 #include "horizon/engine/backend.hpp"
+#include "horizon/engine/cuda_convolution.hpp"
 #include "horizon/engine/decomposition.hpp"
 
 namespace horizon {
@@ -21,6 +22,12 @@ std::string engine::cuda_device_description() { return ""; }
 std::unique_ptr<diffusion::DeviceEngine> diffusion::make_cuda_engine(const diffusion::DevicePlan&) {
   throw RuntimeError(engine::backend_unavailable_reason(engine::Backend::cuda));
 }
+template <class T>
+std::unique_ptr<engine::BasicConvolution<T>> engine::make_cuda_convolution(const Grid&) {
+  throw RuntimeError(engine::backend_unavailable_reason(engine::Backend::cuda));
+}
+template std::unique_ptr<engine::BasicConvolution<double>> engine::make_cuda_convolution<double>(const Grid&);
+template std::unique_ptr<engine::BasicConvolution<float>> engine::make_cuda_convolution<float>(const Grid&);
 #endif
 
 }  // namespace horizon

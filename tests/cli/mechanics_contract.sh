@@ -75,7 +75,18 @@ bad_case() {  # name pattern yaml-edit...
   expect 2 "$pat" -- "$H" run "$name.yaml" -q
   [ ! -e "out/$name" ] && ok || bad "$name: output written for a bad deck"
 }
-bad_case cuda     "backend: backend cuda is not yet supported for problem: mechanics" -e 's/^time:/backend: cuda\ntime:/'
+# backend: cuda: without CUDA compiled in an input error naming the key; compiled in but no device a runtime error
+# (exit 1, no silent cpu run); with a device the run (tests/gpu/test_gpu_mechanics.cpp compares it with cpu).
+if "$H" list | grep -qE '^backends:.*\bcuda\b'; then
+  sed -e 's/^time:/backend: cuda\ntime:/' -e 's#out/good#out/cuda#' good.yaml > cuda.yaml
+  if "$H" run cuda.yaml -q >cuda.log 2>&1; then
+    grep -q '"backend": "cuda"' out/cuda/summary.json && ok || bad "backend cuda: the summary does not say cuda"
+  else
+    expect 1 "no usable CUDA device" -- "$H" run cuda.yaml -q --force
+  fi
+else
+  bad_case cuda   "backend: backend cuda: backend 'cuda' is not compiled into this horizon" -e 's/^time:/backend: cuda\ntime:/'
+fi
 bad_case model    "material.model: expected one of bond_based \| state_based" -e 's/bond_based/bond/'
 bad_case nubond   "material.nu: a bond-based solid has nu = 1/3" -e 's/rho: 1.0}/rho: 1.0, nu: 0.3}/'
 bad_case nustate  "material.nu: required key is missing" -e 's/bond_based/state_based/'

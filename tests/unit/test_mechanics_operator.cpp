@@ -106,6 +106,87 @@ TEST(MechanicsOperator, FftEqualsDirectDeadRows) {
   fft_equals_direct(3, "state_based", "[12, 10, 8]", 0.26, "", true, 1);
 }
 
+// The row hook (the fused second kick of Verlet rides on it): called once per owned row, live or dead, on a thread
+// below threads(), with f and W already final there (snapshots taken in the hook equal the fields after the call).
+TEST(MechanicsOperator, RowHookSeesTheFinalForceOnEveryRowOnce) {
+  for (const std::string model : {"bond_based", "state_based"}) {
+    MechanicsSpec s = spec_of(deck(3, model, 0.3, "[12, 10, 8]", 0.26));
+    auto dec = engine::make_serial_decomposition(s.grid);
+    Operator op(s, *dec, 2);
+    const Grid& g = s.grid;
+    const std::int64_t np = g.padded_size(), px = g.padded_x(), rows = g.cells[1] * g.cells[2];
+    Fields3 u(np), f(np), snap(np);
+    engine::AlignedBuffer lam(np), W(np), Wsnap(np);
+    random_fill(g, u, lam, 3, 11u, true, true);
+    op.set_mask(lam.data());
+    for (int with_w = 0; with_w < 2; ++with_w) {
+      std::vector<int> calls(std::size_t(rows), 0);
+      std::vector<int> bad_thread(1, 0);
+      const RowHook hook = [&](int thread, std::int64_t b, std::int64_t e) {
+        if (thread < 0 || thread >= op.threads()) bad_thread[0] = 1;
+        ASSERT_EQ(e - b, g.cells[0]);
+        ASSERT_EQ(b % px, 0);
+        ++calls[std::size_t(b / px)];  // each row from one thread only
+        for (int c = 0; c < 3; ++c) std::copy(f.a[std::size_t(c)].data() + b, f.a[std::size_t(c)].data() + e, snap.a[std::size_t(c)].data() + b);
+        if (with_w) std::copy(W.data() + b, W.data() + e, Wsnap.data() + b);
+      };
+      if (with_w) op.force_and_energy(u.c(), f.f(), W.data(), &hook);
+      else op.force(u.c(), f.f(), &hook);
+      EXPECT_EQ(bad_thread[0], 0);
+      for (std::int64_t r = 0; r < rows; ++r) EXPECT_EQ(calls[std::size_t(r)], 1) << model << " row " << r;
+      double scale = 0;
+      EXPECT_EQ(max_diff(g, snap, f, 3, &scale), 0.0) << model << " with_w " << with_w;
+      if (with_w) {
+        for (std::int64_t r = 0; r < rows; ++r)
+          for (std::int64_t i = 0; i < g.cells[0]; ++i) EXPECT_EQ(Wsnap[r * px + i], W[r * px + i]);
+      }
+    }
+  }
+}
+
+// f and W on the rows without a bonded node are zeroed once per mask and array, not on every call: after the
+// preconditioner wrote into the same array, after another array, and after a new mask they are 0 again.
+TEST(MechanicsOperator, DeadRowsOfTheForceStayZeroAcrossCalls) {
+  MechanicsSpec s = spec_of(deck(3, "bond_based", 0.3, "[12, 10, 8]", 0.26));
+  auto dec = engine::make_serial_decomposition(s.grid);
+  Operator op(s, *dec, 2);
+  const Grid& g = s.grid;
+  const std::int64_t np = g.padded_size(), px = g.padded_x();
+  Fields3 u(np), f(np), f2(np), fd(np);
+  engine::AlignedBuffer lam(np);
+  random_fill(g, u, lam, 3, 5u, true, true);
+  op.set_mask(lam.data());
+  direct_force(s, g, lam.data(), u.c(), fd.f());
+  auto check = [&](Fields3& out, const char* what) {
+    double scale = 0;
+    const double e = max_diff(g, out, fd, 3, &scale);
+    EXPECT_LT(e, 1e-12 * scale) << what;
+    for (std::int64_t l = 0; l < g.cells[2]; ++l)
+      for (std::int64_t j = 0; j < g.cells[1]; ++j)
+        if ((j + l) % 3 == 0) {
+          for (int c = 0; c < 3; ++c)
+            for (std::int64_t i = 0; i < g.cells[0]; ++i) {
+              ASSERT_EQ(out.a[std::size_t(c)][(l * g.cells[1] + j) * px + i], 0.0) << what;
+            }
+        }
+  };
+  for (auto& a : f.a) std::fill(a.data(), a.data() + np, 1e300);
+  op.force(u.c(), f.f());
+  check(f, "first call");
+  op.force(u.c(), f.f());
+  check(f, "second call");
+  op.precondition(u.c(), f.f());  // writes every entry of f
+  op.force(u.c(), f.f());
+  check(f, "after precondition into the same array");
+  for (auto& a : f2.a) std::fill(a.data(), a.data() + np, 1e300);
+  op.force(u.c(), f2.f());
+  check(f2, "another array");
+  for (auto& a : f.a) std::fill(a.data(), a.data() + np, 1e300);
+  op.set_mask(lam.data());
+  op.force(u.c(), f.f());
+  check(f, "after set_mask");
+}
+
 namespace {
 
 // f on a quadratic field u_j = 1/2 H_jkl x_k x_l (lambda = 1 everywhere), at the box centre, against

@@ -85,6 +85,8 @@ class Constraints {
   /// Writes the Gamma values implied by u's Omega values and the data of the last set_time into u (and into
   /// `also` when not null); Lambda nodes get the gap value z = 0.
   void apply(double* u, double* also = nullptr) const;
+  /// apply() without the Lambda reset, for a caller whose Lambda entries still hold 0 from the last apply().
+  void apply_gamma(double* u) const;
   /// The same on a single-precision state (the float FFT steppers): values computed in double, stored rounded.
   void apply(float* u) const;
   /// The linear part only (offsets taken as 0, Lambda = 0): the maps of a homogeneous problem (mechanics'

@@ -17,6 +17,11 @@ namespace horizon::mechanics {
 /// Up to three components of a vector field, each a padded array of the decomposition's local grid.
 using Fields = std::array<double*, 3>;
 using ConstFields = std::array<const double*, 3>;
+/// A pass that rides on the force's last pointwise pass: called once for every owned row of the box with [begin, end),
+/// the row's real nodes as local padded indices (the decomposition's offset included), after f (and W) are final on
+/// that row, on the OpenMP thread `thread` (0 <= thread < Operator::threads()) that wrote them, while the row is still
+/// in its cache; rows come in no fixed order and concurrently.
+using RowHook = std::function<void(int thread, std::int64_t begin, std::int64_t end)>;
 
 /// The kernels of the operator on the periodic lattice (units: c in N/m^(d+2); xi in m; dV = cell volume):
 ///   omega(xi) = w(|xi|) / |xi| for 0 < |xi| <= delta (w = 1, or 1/2 on the horizon sphere with the trapezoid rule),
@@ -42,15 +47,18 @@ class Operator {
   ~Operator();
 
   int dim() const { return dim_; }
+  int threads() const { return threads_; }
   engine::Precision precision() const { return precision_; }
   /// Sets the node mask lambda (a local padded array, 1 bonded / 0 void or broken) and computes B_ij and a_i.
   void set_mask(const double* lambda);
   const double* mask() const;
   /// f = F(u) on the owned nodes (f's other entries untouched); u and f are local padded arrays (with the offset of
   /// the decomposition applied inside).
-  void force(const ConstFields& u, const Fields& f);
+  /// `hook` (optional): see RowHook. f and W are 0 on the rows without a bonded node: written there on the first
+  /// call after set_mask() or with other arrays, and left as they are on later calls (nothing else writes there).
+  void force(const ConstFields& u, const Fields& f, const RowHook* hook = nullptr);
   /// W (energy per volume, J/m^3 in 3D) on the owned nodes for the current mask, and f as force() (shares transforms).
-  void force_and_energy(const ConstFields& u, const Fields& f, double* W);
+  void force_and_energy(const ConstFields& u, const Fields& f, double* W, const RowHook* hook = nullptr);
   /// The preconditioner z = K^-1 r of the periodic lattice: K(k) = B(0) - C_hat(k) + alpha (d/m) s s^T dV^2, regularised
   /// by kappa0 I (kappa0: K's smallest nonzero diagonal), per wavenumber; r and z local padded (owned nodes).
   void precondition(const ConstFields& r, const Fields& z);
@@ -73,7 +81,7 @@ class Operator {
   class Impl;
 
  private:
-  int dim_;
+  int dim_, threads_;
   engine::Precision precision_;
   std::unique_ptr<Impl> impl_;
 };

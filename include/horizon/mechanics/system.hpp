@@ -63,14 +63,17 @@ class System {
   void initial_mask(double* lambda) const;
   /// Sets the boundary data at time t (maps, pinned values, body force).
   void set_time(double t);
-  /// u on Gamma from u on Omega (all components, halo exchange first) and the pinned nodes; Lambda = 0.
-  void constrain(const Fields& u);
+  /// u on Gamma from u on Omega (all components, halo exchange first) and the pinned nodes; Lambda = 0 (skipped when
+  /// `lambda_zero`: the caller wrote nothing there since the last constrain, as the Verlet kicks over free nodes).
+  void constrain(const Fields& u, bool lambda_zero = false);
   /// The same without the data (c = 0, pinned = 0): the homogeneous part, for the static solve.
   void constrain_homogeneous(const Fields& u);
   /// Body force density at the last set_time (local padded arrays, Omega entries), traction layers included. When no
   /// load depends on t the arrays are filled on the first call only (they must be the same arrays every call).
   void body_force(const Fields& b);
   bool has_body_force() const { return has_body_; }
+  /// Does the body force (expressions or traction layers) depend on t? If not, body_force() fills it once.
+  bool body_force_depends_on_time() const { return body_time_dep_; }
   /// x, y, z of a local padded index.
   std::array<double, 3> point(std::int64_t n) const;
   /// summary.json `step_cost` (as diffusion's): the halo exchange's traffic (collective: sums over the ranks) and the
