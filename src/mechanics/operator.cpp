@@ -59,8 +59,8 @@ int sym_index(int dim_, int i, int j) {
 
 }  // namespace
 
-// The operator in the precision T of its FFT path (double, or float with double symbols rounded once and double
-// accumulation in every pointwise pass); the state (u, f, W, lambda) is double either way.
+// The operator in the precision T of its FFT path (double, or float with double symbols rounded once, the spectral
+// combination in float and double accumulation in every pointwise pass); the state (u, f, W, lambda) is double either way.
 class Operator::Impl {
  public:
   virtual ~Impl() = default;
@@ -413,8 +413,9 @@ void FftOperator<T>::combine(const T* Th, bool fuse_theta) {
 template <class T>
 template <int D, bool Fuse>
 void FftOperator<T>::combine_pass(const T* Th) {
+  using R = T;  // the spectra's precision: float runs combine in float (inputs and result are float spectra)
   const std::int64_t ns = ns_;
-  const double alpha = spec_.k.alpha;
+  const R alpha = R(spec_.k.alpha);
   T* Sp[D];
   const T* Cm[D][D];
   const T* As[D];
@@ -425,22 +426,22 @@ void FftOperator<T>::combine_pass(const T* Th) {
   }
 #pragma omp parallel for simd num_threads(threads_) schedule(static)
   for (std::int64_t k = 0; k < ns; ++k) {
-    double sr[D], si[D], tr[D], ti[D];
+    R sr[D], si[D], tr[D], ti[D];
     for (int j = 0; j < D; ++j) {
-      sr[j] = double(Sp[j][2 * k]);
-      si[j] = double(Sp[j][2 * k + 1]);
+      sr[j] = Sp[j][2 * k];
+      si[j] = Sp[j][2 * k + 1];
     }
     for (int i = 0; i < D; ++i) {
-      double re = 0, im = 0;
+      R re = 0, im = 0;
       for (int j = 0; j < D; ++j) {
-        const double m = double(Cm[i][j][k]);
+        const R m = Cm[i][j][k];
         re += m * sr[j];
         im += m * si[j];
       }
       if constexpr (Fuse) {
-        const double a = alpha * double(As[i][k]);
-        re += a * double(Th[2 * k + 1]);
-        im -= a * double(Th[2 * k]);
+        const R a = alpha * As[i][k];
+        re += a * Th[2 * k + 1];
+        im -= a * Th[2 * k];
       }
       tr[i] = re;
       ti[i] = im;

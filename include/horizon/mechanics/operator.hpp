@@ -39,8 +39,8 @@ using RowHook = std::function<void(int thread, std::int64_t begin, std::int64_t 
 /// backward and lambda theta's forward). A new mask costs 1 forward and d(d+1)/2 (+ d) backward transforms; W adds
 /// d(d+1)/2 forward transforms and 1 backward.
 /// Precision: `spec.precision` f32 runs the FFT path in float (fftwf; the spectra, C_ij * lambda, A_i * lambda and theta
-/// as float, the symbols computed in double and rounded once, every pointwise pass accumulating in double), serial
-/// decomposition only; u, f, W and lambda stay double. Memory per node then drops by 4 bytes per operator array.
+/// as float, the symbols computed in double and rounded once, the spectral combination in float (its inputs and
+/// result are float spectra), every pointwise pass accumulating in double), serial or cuda decomposition only; u, f, W and lambda stay double. Memory per node then drops by 4 bytes per operator array.
 class Operator {
  public:
   Operator(const MechanicsSpec& spec, const engine::Decomposition& decomposition, int threads);
