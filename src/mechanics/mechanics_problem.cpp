@@ -27,7 +27,7 @@ class MechanicsProblem final : public Problem, public preflight::Preflighted {
     engine::Schedule s;
     s.t_final = spec_.time.t_final;
     s.dt = spec_.time.dt;
-    s.steady = spec_.steady();
+    s.steady = spec_.steady() && !(spec_.time.dt < spec_.time.t_final);  // static: load steps when dt < t_final
     engine::set_output_times(s, spec_.output);
     std::optional<io::Checkpoint> restart = std::move(restart_);
     restart_.reset();

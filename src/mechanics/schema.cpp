@@ -93,7 +93,8 @@ const schema::Schema& mechanics_schema() {
       key("exact", Type::any, "", "[u_x, u_y, u_z]: the exact displacement (errors in the summary), in x, y, z, t"),
       required("time", Type::map, "time integration"),
       choice("time.integrator", {"verlet", "static"}, "verlet",
-             "verlet: velocity Verlet (explicit dynamics); static: F(u) + b = 0 by GMRES with a Fourier preconditioner"),
+             "verlet: velocity Verlet (explicit dynamics); static: F(u) + b = 0 by GMRES with a Fourier preconditioner, one "
+             "solve per load step time.dt up to t_final (with material.G0: quasi-static fracture, break and re-solve)"),
       key("time.dt", Type::text, "auto", "the step (a number > 0) or auto (safety x 2/omega_max of the discrete symbol)"),
       range(key("time.t_final", Type::number, "0", "end time (s); static: the time of the data"), 0, kInf),
       range(key("time.safety", Type::number, "0.9", "fraction of the stability limit for dt: auto"), 0, 1, true),
@@ -105,6 +106,9 @@ const schema::Schema& mechanics_schema() {
       key("fracture", Type::map, "", "crack measures"),
       choice("fracture.crack_axis", {"x", "y", "z"}, "x",
              "the axis a crack runs along: crack_length counts damaged runs per column along it (branches count twice)"),
+      range(key("fracture.max_rounds", Type::integer, "200",
+                "time.integrator static with material.G0: break-and-resolve rounds per load step at most (the solve is "
+                "repeated at the same load until no node breaks)"), 1, 1e6),
       key("output", Type::map, "", "what is written, and where"),
       key("output.dir", Type::text, "out/mechanics", "the output directory (CLI --out overrides)"),
       range(key("output.every", Type::integer, "0", "fields every N steps (0: first and last only)"), 0, 1e15),

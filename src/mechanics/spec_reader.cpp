@@ -301,9 +301,6 @@ void read_time(const DeckNode& root, MechanicsSpec& s) {
     if (!(s.time.dt > 0) || !std::isfinite(s.time.dt)) t.fail_at("dt", "expected a number > 0 or auto");
   }
   if (!s.steady() && !(s.time.t_final > 0)) t.fail_at("t_final", "a Verlet run needs time.t_final > 0");
-  if (s.steady() && s.fracture())
-    root.child("material").fail_at("G0", "fracture under time.integrator: static (load stepping) is not yet supported: "
-                                         "use verlet");
   DeckNode sol = root.section("solver");
   s.time.krylov.tol = sol.number("tol");
   s.time.krylov.max_iterations = int(sol.integer("max_iterations"));
@@ -318,6 +315,7 @@ void read_outputs(const DeckNode& root, MechanicsSpec& s) {
   const std::string ax = fr.choice("crack_axis");
   s.crack_axis = ax == "x" ? 0 : ax == "y" ? 1 : 2;
   if (s.crack_axis >= s.dim()) fr.fail_at("crack_axis", "the crack axis must be an axis of the deck");
+  s.fracture_max_rounds = int(fr.integer("max_rounds"));
 }
 
 void read_backend(const DeckNode& root, MechanicsSpec& s) {

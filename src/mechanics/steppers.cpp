@@ -335,7 +335,8 @@ class Verlet final : public Stepper {
   double force_norm2_ = 0, step_seconds_ = 0, step_fft_seconds_ = 0;
 };
 
-// Static: F(u) + b = 0 on the free Omega nodes, GMRES on the packed unknowns (d values per free node).
+// Static: F(u) + b = 0 on the free Omega nodes, GMRES on the packed unknowns (d values per free node), one solve per
+// load step (the data at t + dt); with fracture, break-and-resolve rounds at each load.
 class Static final : public Stepper {
  public:
   explicit Static(System& sys) : sys_(sys) {}
@@ -350,8 +351,6 @@ class Static final : public Stepper {
   void step(State* s, double& t, double& dt) override {
     const double t1 = t + dt;
     const int d = sys_.dim();
-    const auto& nodes = sys_.free_nodes();
-    const std::size_t n = nodes.size() * std::size_t(d);
     sys_.set_time(t1);
     Operator& op = sys_.op();
     const std::int64_t np = sys_.local().padded_size();
@@ -361,6 +360,10 @@ class Static final : public Stepper {
       z[std::size_t(c)] = engine::AlignedBuffer(np);
     }
     Fields wf{w[0].data(), w[1].data(), w[2].data()}, zf{z[0].data(), z[1].data(), z[2].data()};
+    if (sys_.has_body_force()) sys_.body_force({s->b[0].data(), s->b[1].data(), s->b[2].data()});
+    // The unknowns: the free nodes with lambda != 0 (a broken or pre-cracked node has no bond: its u enters no force,
+    // it would only add a null space; it keeps the value it had).
+    std::vector<std::int64_t> nodes;
     auto pack = [&](const Fields& F, double* x) {
       for (std::size_t q = 0; q < nodes.size(); ++q)
         for (int c = 0; c < d; ++c) x[q * std::size_t(d) + std::size_t(c)] = F[std::size_t(c)][nodes[q]];
@@ -370,35 +373,86 @@ class Static final : public Stepper {
       for (std::size_t q = 0; q < nodes.size(); ++q)
         for (int c = 0; c < d; ++c) F[std::size_t(c)][nodes[q]] = x[q * std::size_t(d) + std::size_t(c)];
     };
-    // rhs = F(u_data) + b with u = 0 on the free nodes and the boundary data on Gamma and the pinned nodes.
-    for (int c = 0; c < d; ++c) std::fill(w[std::size_t(c)].data(), w[std::size_t(c)].data() + np, 0.0);
-    sys_.constrain(wf);
-    op.force({wf[0], wf[1], wf[2]}, zf);
-    ++applies_;
-    if (sys_.has_body_force()) sys_.body_force({s->b[0].data(), s->b[1].data(), s->b[2].data()});
-    std::vector<double> rhs(n), x(n, 0.0);
-    for (std::size_t q = 0; q < nodes.size(); ++q)
-      for (int c = 0; c < d; ++c)
-        rhs[q * std::size_t(d) + std::size_t(c)] =
-            zf[std::size_t(c)][nodes[q]] + (sys_.has_body_force() ? s->b[std::size_t(c)][nodes[q]] : 0.0);
     auto A = [&](const double* in, double* out) {  // A x = -F_hom(x)
       unpack(in, wf);
       sys_.constrain_homogeneous(wf);
       op.force({wf[0], wf[1], wf[2]}, zf);
       ++applies_;
       pack(zf, out);
-      for (std::size_t k = 0; k < n; ++k) out[k] = -out[k];
+      for (std::size_t k = 0; k < nodes.size() * std::size_t(d); ++k) out[k] = -out[k];
     };
     auto M = [&](const double* in, double* out) {
       unpack(in, wf);
       op.precondition({wf[0], wf[1], wf[2]}, zf);
       pack(zf, out);
     };
-    engine::Gmres solver(n, sys_.spec().time.krylov, sys_.threads(), sys_.reduction());
-    result_ = solver.solve(A, M, rhs.data(), x.data());
-    iterations_ += result_.iterations;
-    unpack(x.data(), s->uf());
-    sys_.constrain(s->uf());
+    // One solve for the current mask, from the current u (the previous load step's solution, or the initial u).
+    auto solve = [&] {
+      nodes.clear();
+      for (std::int64_t q : sys_.free_nodes())
+        if (s->lambda[q] != 0.0) nodes.push_back(q);
+      const std::size_t n = nodes.size() * std::size_t(d);
+      // rhs = F(u_data) + b with u = 0 on the free nodes and the boundary data on Gamma and the pinned nodes.
+      for (int c = 0; c < d; ++c) std::fill(w[std::size_t(c)].data(), w[std::size_t(c)].data() + np, 0.0);
+      sys_.constrain(wf);
+      op.force({wf[0], wf[1], wf[2]}, zf);
+      ++applies_;
+      std::vector<double> rhs(n), x(n, 0.0);
+      for (std::size_t q = 0; q < nodes.size(); ++q)
+        for (int c = 0; c < d; ++c)
+          rhs[q * std::size_t(d) + std::size_t(c)] =
+              zf[std::size_t(c)][nodes[q]] + (sys_.has_body_force() ? s->b[std::size_t(c)][nodes[q]] : 0.0);
+      pack(s->uf(), x.data());
+      if (!solver_ || solver_n_ != n) {
+        solver_ = std::make_unique<engine::Gmres>(n, sys_.spec().time.krylov, sys_.threads(), sys_.reduction());
+        solver_n_ = n;
+      }
+      result_ = solver_->solve(A, M, rhs.data(), x.data());
+      iterations_ += result_.iterations;
+      ++solves_;
+      for (std::size_t q = 0; q < nodes.size(); ++q)
+        for (int c = 0; c < d; ++c) s->u[std::size_t(c)][nodes[q]] = x[q * std::size_t(d) + std::size_t(c)];
+      sys_.constrain(s->uf());
+    };
+    solve();
+    // Quasi-static fracture (load stepping, PeriFast's node criterion): at the load of this step, lambda = 0 where
+    // W >= W_c and the solve is repeated with the new mask until no node breaks (at most fracture.max_rounds
+    // rounds). The energy released at this load, the elastic energy at equilibrium before the first break minus that
+    // after the last re-solve (the boundary data held fixed: the re-equilibration releases energy too, which a
+    // quasi-static model has nowhere else to put), is the dissipated energy of the ledger.
+    if (sys_.spec().fracture()) {
+      const double wc = sys_.spec().w_critical(), dv = sys_.local().cell_volume();
+      auto elastic_energy = [&] {
+        op.force_and_energy(s->uc(), s->ff(), s->W.data());
+        ++applies_;
+        double e = 0;
+        for (std::int64_t q : sys_.domain().omega) e += s->W[q] * dv;
+        return sys_.reduction().sum(e);
+      };
+      const double before = elastic_energy();
+      bool any = false;
+      for (int round = 0;; ++round) {
+        if (round > 0) elastic_energy();  // W for the current u and mask
+        std::int64_t broken = 0;
+        for (std::int64_t q : sys_.domain().omega)
+          if (s->lambda[q] != 0.0 && s->W[q] >= wc) {
+            s->lambda[q] = 0.0;
+            ++broken;
+          }
+        broken = sys_.reduction().sum(broken);
+        if (broken == 0) break;
+        any = true;
+        s->broken_nodes += broken;
+        op.set_mask(s->lambda.data());
+        if (round + 1 >= sys_.spec().fracture_max_rounds) {
+          ++capped_steps_;
+          break;
+        }
+        ++rounds_;
+        solve();
+      }
+      if (any) s->fracture += before - elastic_energy();
+    }
     op.force(s->uc(), s->ff());
     ++applies_;
     const auto e = energies(sys_, *s);
@@ -408,14 +462,21 @@ class Static final : public Stepper {
 
   engine::StepperCounts counts() const override { return {0, applies_}; }
   nlohmann::json report() const override {
-    return {{"integrator", "static"}, {"method", "gmres + Fourier preconditioner"}, {"iterations", iterations_},
-            {"relative_residual", result_.relative_residual}, {"converged", result_.converged},
-            {"fft_pairs", sys_.op().fft_pairs()}};
+    nlohmann::json j = {{"integrator", "static"}, {"method", "gmres + Fourier preconditioner"},
+                        {"iterations", iterations_}, {"solves", solves_}, {"relative_residual", result_.relative_residual},
+                        {"converged", result_.converged}, {"fft_pairs", sys_.op().fft_pairs()}};
+    if (sys_.spec().fracture()) {
+      j["fracture_rounds"] = rounds_;  // re-solves after a break, over all load steps
+      j["fracture_rounds_capped"] = capped_steps_;  // load steps that hit fracture.max_rounds with nodes still breaking
+    }
+    return j;
   }
 
  private:
   System& sys_;
-  std::int64_t applies_ = 0, iterations_ = 0;
+  std::int64_t applies_ = 0, iterations_ = 0, solves_ = 0, rounds_ = 0, capped_steps_ = 0;
+  std::unique_ptr<engine::Gmres> solver_;
+  std::size_t solver_n_ = 0;
   engine::KrylovResult result_;
 };
 

@@ -102,6 +102,7 @@ struct MechanicsSpec {
   TimeSpec time;
   OutputSpec output;
   int crack_axis = 0;
+  int fracture_max_rounds = 200;  ///< static with fracture: break-and-resolve rounds per load step at most
   bool periodic = false;  ///< domain.periodic: Omega is the whole periodic box
   int threads = 0;
   engine::Planner planner = engine::Planner::measure;
