@@ -99,7 +99,11 @@ const schema::Schema& mechanics_schema() {
       range(key("time.t_final", Type::number, "0", "end time (s); static: the time of the data"), 0, kInf),
       range(key("time.safety", Type::number, "0.9", "fraction of the stability limit for dt: auto"), 0, 1, true),
       key("time.force_dt", Type::boolean, "false", "accept a dt above the stability limit"),
-      key("solver", Type::map, "", "GMRES of the static solve"),
+      key("solver", Type::map, "", "the static solve"),
+      choice("solver.method", {"gmres", "adr"}, "gmres",
+             "gmres: right-preconditioned GMRES (Fourier preconditioner); adr: adaptive dynamic relaxation (Kilic & "
+             "Madenci 2010), the fallback: one force per iteration, no Krylov basis; solver.tol and "
+             "solver.max_iterations apply to both"),
       range(key("solver.tol", Type::number, "1e-10", "relative residual"), 0, 1, true, true),
       range(key("solver.max_iterations", Type::integer, "3000", "total inner iterations"), 1, 1e9),
       range(key("solver.restart", Type::integer, "80", "Krylov basis size"), 1, 10000),

@@ -305,6 +305,9 @@ void read_time(const DeckNode& root, MechanicsSpec& s) {
   s.time.krylov.tol = sol.number("tol");
   s.time.krylov.max_iterations = int(sol.integer("max_iterations"));
   s.time.krylov.restart = int(sol.integer("restart"));
+  s.time.static_method = sol.choice("method");
+  if (s.time.static_method != "gmres" && !s.steady())
+    sol.fail_at("method", "solver.method is for time.integrator: static (verlet has no solve)");
 }
 
 void read_outputs(const DeckNode& root, MechanicsSpec& s) {

@@ -403,11 +403,15 @@ class Static final : public Stepper {
           rhs[q * std::size_t(d) + std::size_t(c)] =
               zf[std::size_t(c)][nodes[q]] + (sys_.has_body_force() ? s->b[std::size_t(c)][nodes[q]] : 0.0);
       pack(s->uf(), x.data());
-      if (!solver_ || solver_n_ != n) {
-        solver_ = std::make_unique<engine::Gmres>(n, sys_.spec().time.krylov, sys_.threads(), sys_.reduction());
-        solver_n_ = n;
+      if (sys_.spec().time.static_method == "adr") {
+        result_ = relax(rhs, x, A);
+      } else {
+        if (!solver_ || solver_n_ != n) {
+          solver_ = std::make_unique<engine::Gmres>(n, sys_.spec().time.krylov, sys_.threads(), sys_.reduction());
+          solver_n_ = n;
+        }
+        result_ = solver_->solve(A, M, rhs.data(), x.data());
       }
-      result_ = solver_->solve(A, M, rhs.data(), x.data());
       iterations_ += result_.iterations;
       ++solves_;
       for (std::size_t q = 0; q < nodes.size(); ++q)
@@ -462,7 +466,9 @@ class Static final : public Stepper {
 
   engine::StepperCounts counts() const override { return {0, applies_}; }
   nlohmann::json report() const override {
-    nlohmann::json j = {{"integrator", "static"}, {"method", "gmres + Fourier preconditioner"},
+    const bool adr = sys_.spec().time.static_method == "adr";
+    nlohmann::json j = {{"integrator", "static"},
+                        {"method", adr ? "adaptive dynamic relaxation" : "gmres + Fourier preconditioner"},
                         {"iterations", iterations_}, {"solves", solves_}, {"relative_residual", result_.relative_residual},
                         {"converged", result_.converged}, {"fft_pairs", sys_.op().fft_pairs()}};
     if (sys_.spec().fracture()) {
@@ -473,6 +479,66 @@ class Static final : public Stepper {
   }
 
  private:
+  // Adaptive dynamic relaxation (Kilic & Madenci, Theor. Appl. Fract. Mech. 53, 2010) for A x = rhs with A = K (the
+  // stiffness of the free bonded nodes): the pseudo-dynamics Lambda x'' + c Lambda x' = r, r = rhs - A x, central
+  // differences with a unit step, v(n+1/2) = ((2 - c) v(n-1/2) + 2 r / Lambda) / (2 + c), x += v(n+1/2); the
+  // fictitious mass Lambda = 0.3 lambda_max(K) of the periodic lattice (stable: Lambda >= lambda_max / 4 with the unit
+  // step; a uniform mass, so the damping adapts to the lowest mode), the damping c = 2 sqrt(x.K_n x / x.x) from the
+  // local stiffness estimate K_n,ii = (r_i(n-1) - r_i(n)) / (Lambda v_i(n-1/2)), clamped to [0, 1.99]. Stops when
+  // ||r|| <= solver.tol max(||rhs||, ||r_0||) or after solver.max_iterations (one force evaluation each).
+  template <class Apply>
+  engine::KrylovResult relax(const std::vector<double>& rhs, std::vector<double>& x, Apply&& A) {
+    const std::size_t n = x.size();
+    const double mass = 0.3 * std::pow(sys_.op().max_frequency(1.0), 2);
+    std::vector<double> Ax(n), r(n), r_old(n), v(n, 0.0);
+    auto residual = [&] {
+      A(x.data(), Ax.data());
+      for (std::size_t k = 0; k < n; ++k) r[k] = rhs[k] - Ax[k];
+    };
+    auto norm = [&](const std::vector<double>& a) {
+      double s2 = 0;
+      for (double q : a) s2 += q * q;
+      return std::sqrt(sys_.reduction().sum(s2));
+    };
+    const double bnorm = norm(rhs), tol = sys_.spec().time.krylov.tol;
+    const int max_it = sys_.spec().time.krylov.max_iterations;
+    engine::KrylovResult res;
+    residual();
+    double rn = norm(r);
+    // The reference: ||rhs||, or the initial residual when it is larger (a warm start from a state that the new mask
+    // has unloaded, e.g. pieces cut off from the loaded faces, whose rhs is near 0).
+    const double ref = std::max(bnorm, rn);
+    if (ref == 0.0 || rn <= tol * ref) {
+      res.converged = true;
+      res.relative_residual = ref > 0 ? rn / ref : 0.0;
+      return res;
+    }
+    for (std::size_t k = 0; k < n; ++k) v[k] = 0.5 * r[k] / mass;  // the first half step (v(-1/2) = 0)
+    for (int it = 1; it <= max_it; ++it) {
+      for (std::size_t k = 0; k < n; ++k) x[k] += v[k];
+      r_old.swap(r);
+      residual();
+      ++res.iterations;
+      rn = norm(r);
+      if (!std::isfinite(rn) || rn > 1e8 * ref) break;  // diverged (reported as not converged)
+      if (rn <= tol * ref) {
+        res.converged = true;
+        break;
+      }
+      double num = 0, den = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (v[k] != 0.0) num += x[k] * x[k] * (r_old[k] - r[k]) / (mass * v[k]);
+        den += x[k] * x[k];
+      }
+      num = sys_.reduction().sum(num);
+      den = sys_.reduction().sum(den);
+      const double c = den > 0 && num > 0 ? std::min(2.0 * std::sqrt(num / den), 1.99) : 0.0;
+      for (std::size_t k = 0; k < n; ++k) v[k] = ((2.0 - c) * v[k] + 2.0 * r[k] / mass) / (2.0 + c);
+    }
+    res.relative_residual = rn / ref;
+    return res;
+  }
+
   System& sys_;
   std::int64_t applies_ = 0, iterations_ = 0, solves_ = 0, rounds_ = 0, capped_steps_ = 0;
   std::unique_ptr<engine::Gmres> solver_;

@@ -96,6 +96,8 @@ bad_case veclen   "boundary.x\+.value: expected a list of 2 expressions" -e 's/v
 bad_case face     "boundary.w-: a 2D deck has the faces" -e 's/  x-:/  w-:/'
 bad_case dtbig    "time.dt: time.dt = 10 exceeds the velocity-Verlet stability limit" -e 's/t_final: 0.5}/t_final: 0.5, dt: 10}/'
 bad_case E        "material.E: expected a number > 0" -e 's/E: 1.0/E: -1/'
+bad_case adrverl  "solver.method: solver.method is for time.integrator: static" -e 's/^time:/solver: {method: adr}\ntime:/'
+bad_case adrname  "solver.method: expected one of gmres \| adr" -e 's/integrator: verlet/integrator: static/' -e 's/^time:/solver: {method: cg}\ntime:/'
 bad_case rounds   "fracture.max_rounds: expected an integer in \[1, 1e\+06\], got 0" -e 's/^time:/fracture: {max_rounds: 0}\ntime:/'
 bad_case floatG0  "precision: precision: float is for elastic runs" -e 's/rho: 1.0}/rho: 1.0, G0: 1}/' -e 's/^time:/precision: float\ntime:/'
 bad_case floatst  "precision: precision: float is for time.integrator: verlet" -e 's/integrator: verlet/integrator: static/' -e 's/^time:/precision: float\ntime:/'

@@ -73,6 +73,7 @@ struct TimeSpec {
   double t_final = 0, dt = 0, dt_limit = 0, safety = 0.9;
   bool dt_auto = true, force_dt = false;
   engine::KrylovSettings krylov{1e-10, 2000, 60};
+  std::string static_method = "gmres";  ///< solver.method: gmres | adr (adaptive dynamic relaxation)
 };
 
 struct OutputSpec {
