@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cuda_check.hpp"
 #include "horizon/core/errors.hpp"
 #include "horizon/engine/backend.hpp"
 #include "horizon/engine/cuda_convolution.hpp"
@@ -16,12 +17,8 @@
 namespace horizon::engine {
 namespace {
 
-void check(cudaError_t e, const char* what) {
-  if (e != cudaSuccess) throw RuntimeError(std::string("backend cuda: ") + what + ": " + cudaGetErrorString(e));
-}
-void check_fft(cufftResult r, const char* what) {
-  if (r != CUFFT_SUCCESS) throw RuntimeError(std::string("backend cuda: ") + what + ": cuFFT error " + std::to_string(int(r)));
-}
+using cuda_detail::check;
+using cuda_detail::check_fft;
 
 // The cuFFT types and in-place executions of precision T (the real array and its spectrum share one buffer).
 template <class T>

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cuda_check.hpp"
 #include "horizon/core/errors.hpp"
 #include "horizon/engine/backend.hpp"
 #include "horizon/diffusion/device_engine.hpp"
@@ -47,12 +48,8 @@ using engine::cuda_device_count;
 using engine::cuda_device_description;
 namespace {
 
-void check(cudaError_t e, const char* what) {
-  if (e != cudaSuccess) throw RuntimeError(std::string("backend cuda: ") + what + ": " + cudaGetErrorString(e));
-}
-void check_fft(cufftResult r, const char* what) {
-  if (r != CUFFT_SUCCESS) throw RuntimeError(std::string("backend cuda: ") + what + ": cuFFT error " + std::to_string(int(r)));
-}
+using cuda_detail::check;
+using cuda_detail::check_fft;
 void check_launch(const char* what) { check(cudaGetLastError(), what); }
 
 constexpr int kThreads = 256;
