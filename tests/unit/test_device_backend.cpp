@@ -74,6 +74,40 @@ std::string run_with(const std::string& text, const std::string& backend) {
     return std::string("runtime:") + e.what();
   }
 }
+
+// A run asked for backend cuda: with CUDA compiled in and a device, it runs on cuda; compiled in without a device, a
+// runtime error (exit 1) naming it; not compiled in, an input error (exit 2) whose message contains `not_compiled`.
+// Never a silent CPU run.
+void expect_cuda_outcome(const std::string& e, const std::string& not_compiled) {
+#ifdef HORIZON_WITH_CUDA
+  (void)not_compiled;
+  if (cuda_device_count() == 0) {
+    EXPECT_EQ(e.rfind("runtime:", 0), 0u) << e;
+    EXPECT_NE(e.find("no usable CUDA device"), std::string::npos) << e;
+  } else {
+    EXPECT_EQ(e, "ok:cuda");
+  }
+#else
+  EXPECT_EQ(e.rfind("input:", 0), 0u) << e;
+  EXPECT_NE(e.find(not_compiled), std::string::npos) << e;
+#endif
+}
+
+// A small problem: mechanics deck (2D, a displacement and a traction face).
+std::string mechanics_deck(const std::string& extra) {
+  return R"(problem: mechanics
+horizon: 0.15
+material: {model: bond_based, E: 1.0, rho: 1.0}
+domain:
+  omega: {lo: [0, 0], hi: [1, 0.5]}
+boundary:
+  x-: {type: displacement, value: [0, 0]}
+  x+: {type: traction, value: [0.01, 0]}
+discretization: {cells: [28, 16], planner: estimate}
+time: {integrator: verlet, t_final: 0.2}
+output: {dir: /tmp/hz/unused, fields: false}
+)" + extra;
+}
 }  // namespace
 
 TEST(Backend, CpuIsTheDefaultAndExplicit) {
@@ -95,16 +129,18 @@ TEST(Backend, UnknownBackendIsAnInputError) {
 TEST(Backend, CudaWithoutCudaOrWithoutDeviceIsAnError) {
   for (const std::string& how : {std::string("cli"), std::string("deck")}) {
     std::string e = how == "cli" ? run_with(deck_1d(""), "cuda") : run_with(deck_1d("backend: cuda\n"), "");
-#ifdef HORIZON_WITH_CUDA
-    if (cuda_device_count() == 0) {
-      EXPECT_EQ(e.rfind("runtime:", 0), 0u) << e;
-      EXPECT_NE(e.find("no usable CUDA device"), std::string::npos) << e;
-    } else {
-      EXPECT_EQ(e, "ok:cuda");
-    }
-#else
-    EXPECT_EQ(e.rfind("input:", 0), 0u) << e;
-    EXPECT_NE(e.find("not compiled into this horizon"), std::string::npos) << e;
+    expect_cuda_outcome(e, "not compiled into this horizon");
+  }
+}
+
+// The same for problem: mechanics (its transforms on cuFFT), double and float; the reason names the CMake option.
+TEST(Backend, MechanicsCpuRunsAndCudaIsAnErrorWithoutCudaOrWithoutADevice) {
+  EXPECT_EQ(run_with(mechanics_deck(""), "cpu"), "ok:cpu");
+  for (const std::string& precision : {std::string("double"), std::string("float")}) {
+    const std::string e = run_with(mechanics_deck("backend: cuda\nprecision: " + precision + "\n"), "");
+    expect_cuda_outcome(e, "backend: backend cuda: backend 'cuda' is not compiled into this horizon");
+#ifndef HORIZON_WITH_CUDA
+    EXPECT_NE(e.find("HORIZON_ENABLE_CUDA"), std::string::npos) << e;
 #endif
   }
 }
