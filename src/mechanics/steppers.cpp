@@ -28,6 +28,18 @@ std::array<double, 2> energies(System& sys, State& st) {
 
 namespace {
 
+// PeriFast's node criterion on this rank's Omega nodes: lambda = 0 where W >= W_c (W current); returns how many broke.
+std::int64_t break_nodes(const System& sys, State& s) {
+  const double wc = sys.spec().w_critical();
+  std::int64_t broken = 0;
+  for (std::int64_t n : sys.domain().omega)
+    if (s.lambda[n] != 0.0 && s.W[n] >= wc) {
+      s.lambda[n] = 0.0;
+      ++broken;
+    }
+  return broken;
+}
+
 // Partial sums of the second kick (per thread; padded to a cache line so that threads do not share one).
 struct alignas(64) KickSums {
   double kin = 0, work = 0, uf = 0, ff = 0, ws = 0;
@@ -66,17 +78,11 @@ class Verlet final : public Stepper {
     const auto clock0 = std::chrono::steady_clock::now();
     const double fft0 = sys_.op().fft_seconds();
     const double h = dt, rho = sys_.spec().material.rho;
-    const std::int64_t nr = std::int64_t(runs_.size());
-    const int th = sys_.threads();
-    double work = 0;
-    // Kick and drift over the runs of consecutive free nodes. (Riding on the force's first pass instead, row by row
-    // before it reads u, was measured slower: more streams in one pass.)
-#pragma omp parallel num_threads(th) reduction(+ : work)
-    {
-      const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
-      const std::int64_t chunk = (nr + nt - 1) / nt, r0 = std::min(nr, tid * chunk), r1 = std::min(nr, r0 + chunk);
-      if (r1 > r0) drift(*s, h, r0, r1, work);
-    }
+    // Kick and drift over the runs of consecutive free nodes (the body force's work over both halves of the drift
+    // and the second kick's sums accumulate per thread). (Riding on the force's first pass instead, row by row before
+    // it reads u, was measured slower: more streams in one pass.)
+    for (KickSums& a : per_thread_) a = KickSums{};
+    thread_shares([&](int tid, std::int64_t r0, std::int64_t r1) { drift(*s, h, r0, r1, per_thread_[std::size_t(tid)].work); });
     sys_.set_time(t + h);
     sys_.constrain(s->uf(), /*lambda_zero=*/true);
     // When the free nodes are all of Omega (no pinned node on any rank) the second kick, the energy sums (-1/2 u.f or
@@ -84,35 +90,27 @@ class Verlet final : public Stepper {
     // (Operator RowHook); else they are a pass of their own after it.
     const bool fused = fused_;
     const bool fracture = sys_.spec().fracture();
-    KickSums sum;
     if (fused) {
-      for (KickSums& a : per_thread_) a = KickSums{};
       const RowHook after = [&](int thread, std::int64_t begin, std::int64_t end) {
         const auto [first, last] = runs_in(begin, end);
         if (last > first) kick(*s, h, first, last, true, per_thread_[std::size_t(thread)]);
       };
       evaluate(*s, t + h, false, &after);
-      for (const KickSums& a : per_thread_) sum += a;
     } else {
       evaluate(*s, t + h, true);
-      std::vector<KickSums> part(static_cast<std::size_t>(th));
-#pragma omp parallel num_threads(th)
-      {
-        const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
-        const std::int64_t chunk = (nr + nt - 1) / nt, r0 = std::min(nr, tid * chunk), r1 = std::min(nr, r0 + chunk);
-        if (r1 > r0) kick(*s, h, r0, r1, false, part[std::size_t(tid)]);
-      }
-      for (const KickSums& a : part) sum += a;
+      thread_shares([&](int tid, std::int64_t r0, std::int64_t r1) { kick(*s, h, r0, r1, false, per_thread_[std::size_t(tid)]); });
     }
+    KickSums sum;
+    for (const KickSums& a : per_thread_) sum += a;
     const double dv = sys_.local().cell_volume();
-    double e[6] = {sum.kin * dv, work * dv, sum.work * dv, sum.uf * dv, sum.ff * dv, sum.ws * dv};
-    sys_.reduction().sum(e, 6);
+    double e[5] = {sum.kin * dv, sum.work * dv, sum.uf * dv, sum.ff * dv, sum.ws * dv};
+    sys_.reduction().sum(e, 5);
     s->kinetic = e[0];
-    s->external_work += e[1] + e[2];
+    s->external_work += e[1];
     const bool with_w = fracture || sys_.constrained();
     if (fused) {
-      s->elastic = with_w ? e[5] : e[3];
-      force_norm2_ = e[4];
+      s->elastic = with_w ? e[4] : e[2];
+      force_norm2_ = e[3];
     }
     s->shadow = s->kinetic + s->elastic - h * h / (8.0 * rho) * force_norm2_;
     if (fracture) damage_update(*s, fused ? &sum.broken : nullptr);
@@ -169,18 +167,7 @@ class Verlet final : public Stepper {
   // for the next step's first kick.
   // `counted`: the nodes this rank has already broken (in the kick pass), else the test runs here.
   void damage_update(State& s, const std::int64_t* counted) {
-    const double wc = sys_.spec().w_critical();
-    std::int64_t broken = 0;
-    if (counted) {
-      broken = *counted;
-    } else {
-      for (std::int64_t n : sys_.domain().omega)
-        if (s.lambda[n] != 0.0 && s.W[n] >= wc) {
-          s.lambda[n] = 0.0;
-          ++broken;
-        }
-    }
-    broken = sys_.reduction().sum(broken);
+    const std::int64_t broken = sys_.reduction().sum(counted ? *counted : break_nodes(sys_, s));
     if (broken == 0) return;
     s.broken_nodes += broken;
     const double before = s.elastic;
@@ -194,6 +181,18 @@ class Verlet final : public Stepper {
     ++mask_updates_;
     energy_terms(s, with_w);
     s.fracture += before - s.elastic;
+  }
+
+  // body(thread, first, last) on each thread's equal share [first, last) of the runs (in parallel; empty shares skipped).
+  template <class Body>
+  void thread_shares(Body&& body) const {
+    const std::int64_t nr = std::int64_t(runs_.size());
+#pragma omp parallel num_threads(sys_.threads())
+    {
+      const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+      const std::int64_t chunk = (nr + nt - 1) / nt, r0 = std::min(nr, tid * chunk), r1 = std::min(nr, r0 + chunk);
+      if (r1 > r0) body(tid, r0, r1);
+    }
   }
 
   // The runs [first, last) within the local index range [begin, end) (a row of the box: runs never cross rows).
@@ -311,7 +310,6 @@ class Verlet final : public Stepper {
     }
     fused_ = sys_.reduction().sum(std::int64_t(sys_.pinned_nodes().size())) == 0;
     per_thread_.assign(std::size_t(std::max(sys_.op().threads(), 1)), KickSums{});
-    run_body_.assign(runs_.size(), 1);
   }
 
   // The runs on which the body force is not 0 (all of them when it depends on t): the kicks read b there only.
@@ -329,7 +327,7 @@ class Verlet final : public Stepper {
   System& sys_;
   std::vector<std::array<std::int64_t, 2>> runs_;
   std::vector<char> run_body_;       // per run: the body force is not 0 somewhere on it
-  std::vector<KickSums> per_thread_;  // the fused kick's partial sums, one per operator thread
+  std::vector<KickSums> per_thread_;  // the kicks' partial sums, one per thread
   bool fused_ = false;
   std::int64_t applies_ = 0, steps_ = 0, mask_updates_ = 0;
   double force_norm2_ = 0, step_seconds_ = 0, step_fft_seconds_ = 0;
@@ -425,7 +423,7 @@ class Static final : public Stepper {
     // after the last re-solve (the boundary data held fixed: the re-equilibration releases energy too, which a
     // quasi-static model has nowhere else to put), is the dissipated energy of the ledger.
     if (sys_.spec().fracture()) {
-      const double wc = sys_.spec().w_critical(), dv = sys_.local().cell_volume();
+      const double dv = sys_.local().cell_volume();
       auto elastic_energy = [&] {
         op.force_and_energy(s->uc(), s->ff(), s->W.data());
         ++applies_;
@@ -437,13 +435,7 @@ class Static final : public Stepper {
       bool any = false;
       for (int round = 0;; ++round) {
         if (round > 0) elastic_energy();  // W for the current u and mask
-        std::int64_t broken = 0;
-        for (std::int64_t q : sys_.domain().omega)
-          if (s->lambda[q] != 0.0 && s->W[q] >= wc) {
-            s->lambda[q] = 0.0;
-            ++broken;
-          }
-        broken = sys_.reduction().sum(broken);
+        const std::int64_t broken = sys_.reduction().sum(break_nodes(sys_, *s));
         if (broken == 0) break;
         any = true;
         s->broken_nodes += broken;
