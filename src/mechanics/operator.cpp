@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 #include <omp.h>
 
@@ -47,6 +48,20 @@ void sample(const Grid& global, const Grid& part, double* out, F&& k) {
       for (std::int64_t i = part.cells[0]; i < px; ++i) out[row + i] = 0.0;
     }
   }
+}
+
+// f(std::integral_constant<int, n>{}) for the run-time n = 1, 2 or 3, and f(std::bool_constant<b>{}) for a run-time b:
+// the compiled passes below chosen at run time.
+template <class F>
+void with_count(int n, F&& f) {
+  if (n == 1) f(std::integral_constant<int, 1>{});
+  else if (n == 2) f(std::integral_constant<int, 2>{});
+  else f(std::integral_constant<int, 3>{});
+}
+template <class F>
+void with_flag(bool b, F&& f) {
+  if (b) f(std::true_type{});
+  else f(std::false_type{});
 }
 
 int sym_index(int dim_, int i, int j) {
@@ -398,14 +413,9 @@ T* FftOperator<T>::dilatation(const ConstFields& u) {
 // then the backward transforms: S_i (i < d) holds G_i (+ the theta term) on the real nodes.
 template <class T>
 void FftOperator<T>::combine(const T* Th, bool fuse_theta) {
-  switch (dim_ * 2 + (fuse_theta ? 1 : 0)) {
-    case 2: combine_pass<1, false>(Th); break;
-    case 3: combine_pass<1, true>(Th); break;
-    case 4: combine_pass<2, false>(Th); break;
-    case 5: combine_pass<2, true>(Th); break;
-    case 6: combine_pass<3, false>(Th); break;
-    default: combine_pass<3, true>(Th); break;
-  }
+  with_count(dim_, [&](auto D) {
+    with_flag(fuse_theta, [&](auto F) { this->template combine_pass<decltype(D)::value, decltype(F)::value>(Th); });
+  });
   for (int i = 0; i < dim_; ++i) backward(S_[std::size_t(i)].data(), S_[std::size_t(i)].data());
 }
 
@@ -413,9 +423,8 @@ void FftOperator<T>::combine(const T* Th, bool fuse_theta) {
 template <class T>
 template <int D, bool Fuse>
 void FftOperator<T>::combine_pass(const T* Th) {
-  using R = T;  // the spectra's precision: float runs combine in float (inputs and result are float spectra)
   const std::int64_t ns = ns_;
-  const R alpha = R(spec_.k.alpha);
+  const T alpha = T(spec_.k.alpha);  // in T: float runs combine float spectra in float
   T* Sp[D];
   const T* Cm[D][D];
   const T* As[D];
@@ -426,20 +435,20 @@ void FftOperator<T>::combine_pass(const T* Th) {
   }
 #pragma omp parallel for simd num_threads(threads_) schedule(static)
   for (std::int64_t k = 0; k < ns; ++k) {
-    R sr[D], si[D], tr[D], ti[D];
+    T sr[D], si[D], tr[D], ti[D];
     for (int j = 0; j < D; ++j) {
       sr[j] = Sp[j][2 * k];
       si[j] = Sp[j][2 * k + 1];
     }
     for (int i = 0; i < D; ++i) {
-      R re = 0, im = 0;
+      T re = 0, im = 0;
       for (int j = 0; j < D; ++j) {
-        const R m = Cm[i][j][k];
+        const T m = Cm[i][j][k];
         re += m * sr[j];
         im += m * si[j];
       }
       if constexpr (Fuse) {
-        const R a = alpha * As[i][k];
+        const T a = alpha * As[i][k];
         re += a * Th[2 * k + 1];
         im -= a * Th[2 * k];
       }
@@ -489,14 +498,11 @@ T* FftOperator<T>::energy_products(const ConstFields& u) {
     }, {Y[0], Y[1], Y[2]});
     for (int g = 0; g < ng; ++g) forward(Y[g], Y[g]);
     const bool first = p0 == 0;
-    switch (ng * 2 + (first ? 1 : 0)) {
-      case 2: accumulate_products<1, false>(acc, Y, M, w); break;
-      case 3: accumulate_products<1, true>(acc, Y, M, w); break;
-      case 4: accumulate_products<2, false>(acc, Y, M, w); break;
-      case 5: accumulate_products<2, true>(acc, Y, M, w); break;
-      case 6: accumulate_products<3, false>(acc, Y, M, w); break;
-      default: accumulate_products<3, true>(acc, Y, M, w); break;
-    }
+    with_count(ng, [&](auto G) {
+      with_flag(first, [&](auto F) {
+        this->template accumulate_products<decltype(G)::value, decltype(F)::value>(acc, Y, M, w);
+      });
+    });
   }
   backward(acc, acc);
   return acc;
@@ -537,20 +543,13 @@ void FftOperator<T>::accumulate_products(T* acc, T* const* Y, const T* const* M,
 template <class T>
 void FftOperator<T>::pointwise(const ConstFields& u, const Fields& f, double* W, const T* P, const RowHook* hook) {
   const bool sb = spec_.state_based();
-  switch (dim_ * 4 + (sb ? 2 : 0) + (W ? 1 : 0)) {
-    case 4: pointwise_pass<1, false, false>(u, f, W, P, hook); break;
-    case 5: pointwise_pass<1, false, true>(u, f, W, P, hook); break;
-    case 6: pointwise_pass<1, true, false>(u, f, W, P, hook); break;
-    case 7: pointwise_pass<1, true, true>(u, f, W, P, hook); break;
-    case 8: pointwise_pass<2, false, false>(u, f, W, P, hook); break;
-    case 9: pointwise_pass<2, false, true>(u, f, W, P, hook); break;
-    case 10: pointwise_pass<2, true, false>(u, f, W, P, hook); break;
-    case 11: pointwise_pass<2, true, true>(u, f, W, P, hook); break;
-    case 12: pointwise_pass<3, false, false>(u, f, W, P, hook); break;
-    case 13: pointwise_pass<3, false, true>(u, f, W, P, hook); break;
-    case 14: pointwise_pass<3, true, false>(u, f, W, P, hook); break;
-    default: pointwise_pass<3, true, true>(u, f, W, P, hook); break;
-  }
+  with_count(dim_, [&](auto D) {
+    with_flag(sb, [&](auto SB) {
+      with_flag(W != nullptr, [&](auto WW) {
+        this->template pointwise_pass<decltype(D)::value, decltype(SB)::value, decltype(WW)::value>(u, f, W, P, hook);
+      });
+    });
+  });
 }
 
 // The pass of pointwise() for a fixed dimension, model and output (loops unrolled, vectorised along the row).
