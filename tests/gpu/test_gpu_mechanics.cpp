@@ -16,20 +16,13 @@
 #include "horizon/io/checkpoint.hpp"
 #include "horizon/mechanics/operator.hpp"
 #include "horizon/mechanics/spec.hpp"
+#include "support/device_cases.hpp"
 #include "support/run_deck.hpp"
 
 using namespace horizon;
 using namespace horizon::testing;
 
 namespace {
-
-Grid make_grid(int dim, std::int64_t nx, std::int64_t ny, std::int64_t nz) {
-  Grid g;
-  g.dim = dim;
-  g.cells = {nx, ny, nz};
-  for (int a = 0; a < dim; ++a) g.spacing[std::size_t(a)] = 1.0 / double(g.cells[std::size_t(a)]);
-  return g;
-}
 
 // Minimum-image offset of node i along axis a (as the operator samples its kernels).
 double offset(const Grid& g, int a, std::int64_t i) {
@@ -141,8 +134,9 @@ void convolution_matches_serial(const Grid& g, double tol) {
 }
 
 const std::vector<Grid>& grids() {
-  static const std::vector<Grid> g = {make_grid(1, 17, 1, 1), make_grid(1, 16, 1, 1),  make_grid(2, 15, 8, 1),
-                                      make_grid(2, 16, 9, 1),  make_grid(3, 9, 6, 5),   make_grid(3, 10, 7, 4)};
+  static const std::vector<Grid> g = {box_grid(1, {17, 1, 1}, 0, 1), box_grid(1, {16, 1, 1}, 0, 1),
+                                      box_grid(2, {15, 8, 1}, 0, 1),  box_grid(2, {16, 9, 1}, 0, 1),
+                                      box_grid(3, {9, 6, 5}, 0, 1),   box_grid(3, {10, 7, 4}, 0, 1)};
   return g;
 }
 
