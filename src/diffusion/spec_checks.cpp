@@ -278,15 +278,7 @@ void check_domain_not_empty(const DeckNode& root, const DiffusionSpec& s) {
   const Grid& g = s.grid;
   const DomainSpec& d = s.domain;
   // Omega holds nodes (a cutout may cover all of it).
-  auto count = [&](std::array<std::int64_t, 3> st) {
-    std::int64_t n = 0;
-    for (std::int64_t l = 0; l < g.cells[2]; l += st[2])
-      for (std::int64_t j = 0; j < g.cells[1]; j += st[1])
-        for (std::int64_t i = 0; i < g.cells[0]; i += st[0])
-          if (in_omega(g, d, node_point(g, i, j, l))) return std::int64_t(1);
-    return n;
-  };
-  if (count(strides(g)) == 0 && count({1, 1, 1}) == 0) {
+  if (!engine::omega_holds_a_node(g, d)) {
     const DeckNode dom = root.child("domain");
     if (!d.cutouts.empty()) dom.fail_at("cutouts", "the cutouts cover every node of Omega: nothing is left to solve for");
     dom.child("omega").fail("the Omega box holds no node of the grid (refine discretization.cells)");

@@ -69,6 +69,20 @@ bool in_omega(const Grid& g, const DomainSpec& s, const std::array<double, 3>& p
   return true;
 }
 
+bool omega_holds_a_node(const Grid& g, const DomainSpec& s) {
+  auto any = [&](std::int64_t k) {
+    for (std::int64_t l = 0; l < g.cells[2]; l += k)
+      for (std::int64_t j = 0; j < g.cells[1]; j += k)
+        for (std::int64_t i = 0; i < g.cells[0]; i += k)
+          if (in_omega(g, s, node_point(g, i, j, l))) return true;
+    return false;
+  };
+  // A coarse pass first (at most ~2^22 nodes): a large grid with a large cutout finds Omega there at once.
+  const double n = double(g.nodes()), cap = double(1 << 22);
+  const std::int64_t k = n > cap ? std::int64_t(std::ceil(std::pow(n / cap, 1.0 / g.dim))) : 1;
+  return (k > 1 && any(k)) || any(1);
+}
+
 std::vector<double> omega_mask(const Domain& d) {
   std::vector<double> chi(d.kind.size(), 0.0);
   for (std::int64_t n : d.omega) chi[std::size_t(n)] = 1.0;

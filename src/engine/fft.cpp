@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <mutex>
 #include <new>
+#include <optional>
 #include <stdexcept>
 #include <system_error>
 #include <utility>
@@ -119,6 +120,9 @@ struct Fftw<double> {
   static void destroy(void* p) { fftw_destroy_plan(plan(p)); }
   static int import_file(const char* f) { return fftw_import_wisdom_from_filename(f); }
   static int export_file(const char* f) { return fftw_export_wisdom_to_filename(f); }
+  static char* export_string() { return fftw_export_wisdom_to_string(); }
+  static int import_string(const char* s) { return fftw_import_wisdom_from_string(s); }
+  static void forget() { fftw_forget_wisdom(); }
   static int alignment(const double* p) { return fftw_alignment_of(const_cast<double*>(p)); }
 };
 template <>
@@ -137,6 +141,9 @@ struct Fftw<float> {
   static void destroy(void* p) { fftwf_destroy_plan(plan(p)); }
   static int import_file(const char* f) { return fftwf_import_wisdom_from_filename(f); }
   static int export_file(const char* f) { return fftwf_export_wisdom_to_filename(f); }
+  static char* export_string() { return fftwf_export_wisdom_to_string(); }
+  static int import_string(const char* s) { return fftwf_import_wisdom_from_string(s); }
+  static void forget() { fftwf_forget_wisdom(); }
   static int alignment(const float* p) { return fftwf_alignment_of(const_cast<float*>(p)); }
 };
 
@@ -165,6 +172,24 @@ void save_wisdom(const std::filesystem::path& file) {
 
 // ---- plans ------------------------------------------------------------------------------------------------
 template <class T>
+WisdomSetAside<T>::WisdomSetAside() {
+  if (char* w = Fftw<T>::export_string()) {
+    saved_ = w;
+    std::free(w);
+  }
+  Fftw<T>::forget();
+}
+
+template <class T>
+WisdomSetAside<T>::~WisdomSetAside() {
+  Fftw<T>::forget();  // the estimate plans' own entries go; what was there before comes back
+  if (!saved_.empty()) Fftw<T>::import_string(saved_.c_str());
+}
+
+template class WisdomSetAside<double>;
+template class WisdomSetAside<float>;
+
+template <class T>
 BasicFftPair<T>::BasicFftPair(const Grid& g, T* buffer, int threads, Planner planner) : buf_(buffer) {
   using F = Fftw<T>;
   init_threads_once<T>();
@@ -184,8 +209,13 @@ BasicFftPair<T>::BasicFftPair(const Grid& g, T* buffer, int threads, Planner pla
                                                                                                        : FFTW_NO_TIMELIMIT);
   F::nthreads(resolve_threads(threads));
   const auto t0 = std::chrono::steady_clock::now();
-  auto f = F::r2c(g.dim, n, buf_, flags);
-  auto b = F::c2r(g.dim, n, buf_, flags);
+  typename F::plan f{}, b{};
+  {
+    std::optional<WisdomSetAside<T>> aside;
+    if (planner == Planner::estimate) aside.emplace();
+    f = F::r2c(g.dim, n, buf_, flags);
+    b = F::c2r(g.dim, n, buf_, flags);
+  }
   plan_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   F::timelimit(FFTW_NO_TIMELIMIT);
   fwd_ = reinterpret_cast<void*>(f);

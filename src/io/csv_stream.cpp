@@ -13,22 +13,25 @@
 
 namespace horizon::io {
 
-CsvStream::CsvStream(std::filesystem::path path, const std::string& header, std::int64_t resume_after_step)
-    : path_(std::move(path)) {
+std::string csv_rows_through(const std::filesystem::path& path, const std::string& header, std::int64_t through_step) {
   std::string keep = header + "\n";
-  if (resume_after_step >= 0) {
-    std::ifstream in(path_);
-    std::string line;
-    if (in && std::getline(in, line) && line == header) {
-      while (std::getline(in, line)) {
-        if (line.empty()) continue;
-        char* end = nullptr;
-        const long long step = std::strtoll(line.c_str(), &end, 10);
-        if (end == line.c_str() || *end != ',' || step > resume_after_step) break;
-        keep += line + "\n";
-      }
+  std::ifstream in(path);
+  std::string line;
+  if (in && std::getline(in, line) && line == header) {
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      char* end = nullptr;
+      const long long step = std::strtoll(line.c_str(), &end, 10);
+      if (end == line.c_str() || *end != ',' || step > through_step) break;
+      keep += line + "\n";
     }
   }
+  return keep;
+}
+
+CsvStream::CsvStream(std::filesystem::path path, const std::string& header, std::int64_t resume_after_step)
+    : path_(std::move(path)) {
+  const std::string keep = resume_after_step >= 0 ? csv_rows_through(path_, header, resume_after_step) : header + "\n";
   write_file_atomic(path_, keep);
   f_ = std::fopen(path_.c_str(), "a");
   if (!f_) throw RuntimeError(fmt::format("cannot append to {}: {}", path_.string(), std::strerror(errno)));

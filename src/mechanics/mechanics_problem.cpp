@@ -23,7 +23,7 @@ class MechanicsProblem final : public Problem, public preflight::Preflighted {
     load_restart(options);
     const int requested = options.threads > 0 ? options.threads : spec_.threads;
     const int threads = capped_threads(requested);
-    Model model(spec_, threads);
+    Model model(spec_, threads, &out);
     engine::Schedule s;
     s.t_final = spec_.time.t_final;
     s.dt = spec_.time.dt;

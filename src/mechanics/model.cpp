@@ -11,13 +11,15 @@
 #include "horizon/core/errors.hpp"
 #include "horizon/core/output.hpp"
 #include "horizon/core/text.hpp"
+#include "horizon/io/csv_stream.hpp"
 
 namespace horizon::mechanics {
 namespace {
 const char* kAxes = "xyz";
+const char* kEnergyHeader = "step,t,kinetic,elastic,fracture,external_work,total,shadow,broken_nodes,crack_tip";
 }
 
-Model::Model(const MechanicsSpec& spec, int threads) : spec_(spec), threads_(threads) {
+Model::Model(const MechanicsSpec& spec, int threads, const OutputDir* out) : spec_(spec), threads_(threads), out_(out) {
   sys_ = std::make_unique<System>(spec, make_decomposition(spec), threads);
   stepper_ = spec.steady() ? make_static_stepper(*sys_) : make_verlet_stepper(*sys_);
   const std::int64_t np = sys_->local().padded_size();
@@ -29,7 +31,7 @@ Model::Model(const MechanicsSpec& spec, int threads) : spec_(spec), threads_(thr
   }
   st_.lambda = engine::AlignedBuffer(np);
   st_.W = engine::AlignedBuffer(np);
-  energy_csv_ = "step,t,kinetic,elastic,fracture,external_work,total,shadow,broken_nodes,crack_tip\n";
+  energy_csv_ = std::string(kEnergyHeader) + "\n";
 }
 
 Model::~Model() = default;
@@ -74,6 +76,7 @@ void Model::restore(const io::Checkpoint& c) {
   tip0_ = c.scalars.at("crack_tip0");
   restarted_ = true;
   restart_t_ = c.scalars.at("time");
+  restart_step_ = c.integers.at("step");
   const double fr = st_.fracture, ew = st_.external_work;
   stepper_->resume(&st_, restart_t_);
   st_.fracture = fr;
@@ -111,9 +114,21 @@ void Model::energy_row(std::int64_t step, double t) {
 std::string Model::after_step(std::int64_t step, double t) {
   if (step % spec_.output.energy_every == 0) energy_row(step, t);
   if (!std::isfinite(st_.kinetic) || !std::isfinite(st_.elastic))
-    return fmt::format("the energy is not finite at step {} (t = {:.6g}): time.dt = {:.6g}, stability limit {:.6g}", step,
-                       t, spec_.time.dt, spec_.time.dt_limit);
+    return fmt::format("the energy is not finite at step {} (t = {:.6g}){}", step, t, not_finite_hint());
   return {};
+}
+
+// Why a state may overflow: the explicit step's stability, or (static) loads and constants beyond double's range.
+std::string Model::not_finite_hint() const {
+  if (spec_.steady())
+    return ": the static solve overflowed (check the loads: boundary values, body_force, and the material constants)";
+  if (!(spec_.time.dt_limit > 0))
+    return fmt::format(": time.dt = {:.6g}; check it, the loads (boundary values, body_force) and the material constants",
+                       spec_.time.dt);
+  if (spec_.time.dt <= spec_.time.dt_limit)
+    return fmt::format(": time.dt = {:.6g} is within the stability limit {:.6g}, so check the loads (boundary values, "
+                       "body_force) and the material constants", spec_.time.dt, spec_.time.dt_limit);
+  return fmt::format(": time.dt = {:.6g} exceeds the stability limit {:.6g}", spec_.time.dt, spec_.time.dt_limit);
 }
 
 std::string Model::check(std::int64_t step, double t) {
@@ -122,8 +137,7 @@ std::string Model::check(std::int64_t step, double t) {
     for (int c = 0; c < spec_.dim(); ++c)
       if (!std::isfinite(st_.u[std::size_t(c)][n])) bad = 1;
   if (sys_->reduction().max(bad) > 0)
-    return fmt::format("the displacement is not finite at step {} (t = {:.6g}); time.dt = {:.6g}, stability limit {:.6g}",
-                       step, t, spec_.time.dt, spec_.time.dt_limit);
+    return fmt::format("the displacement is not finite at step {} (t = {:.6g}){}", step, t, not_finite_hint());
   return {};
 }
 
@@ -160,7 +174,7 @@ std::array<double, 2> Model::error(double t) {
 
 nlohmann::json Model::write_output(const OutputDir& out, std::int64_t step, double t) {
   nlohmann::json entries = nlohmann::json::array();
-  out.write("energy_history.csv", energy_csv_);
+  write_history(out);
   if (!spec_.output.fields) return entries;
   const Grid& g = sys_->local();
   const std::int64_t np = g.padded_size(), off = sys_->offset(), px = g.padded_x();
@@ -198,8 +212,22 @@ nlohmann::json Model::write_output(const OutputDir& out, std::int64_t step, doub
   return entries;
 }
 
+// energy_history.csv as it stands (at outputs, checkpoints and the summary, so that a checkpoint's step and an
+// interrupted run's last step are on disk). Restarted into a directory holding the run's history, its rows through the
+// checkpoint's step come first (a new directory starts at the restart).
+void Model::write_history(const OutputDir& out) {
+  if (restarted_ && !history_continued_) {
+    const std::string header = std::string(kEnergyHeader) + "\n";
+    energy_csv_ = io::csv_rows_through(out.file("energy_history.csv"), kEnergyHeader, restart_step_) +
+                  energy_csv_.substr(header.size());
+    history_continued_ = true;
+  }
+  out.write("energy_history.csv", energy_csv_);
+}
+
 io::Checkpoint Model::checkpoint(double t) {
   (void)t;
+  if (out_) write_history(*out_);
   io::Checkpoint c;
   const auto& dec = sys_->decomposition();
   for (int k = 0; k < spec_.dim(); ++k) {
@@ -280,6 +308,7 @@ nlohmann::json Model::crack_measures() {
 }
 
 nlohmann::json Model::summary(double t) {
+  if (out_) write_history(*out_);
   nlohmann::json j;
   const MechanicsSpec& s = spec_;
   const Grid& g = s.grid;

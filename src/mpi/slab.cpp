@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 
 #include "horizon/core/errors.hpp"
 
@@ -86,10 +87,14 @@ SlabConvolution::SlabConvolution(const SlabLayout& s, int threads, engine::Plann
   for (int k = 0; k < g.dim; ++k) n[k] = ptrdiff_t(g.cells[std::size_t(g.dim - 1 - k)]);
   const unsigned flags = planner_flags(planner);
   fftw_plan_with_nthreads(threads);
-  fwd_ = fftw_mpi_plan_many_dft_r2c(g.dim, n, 1, FFTW_MPI_DEFAULT_BLOCK, FFTW_MPI_DEFAULT_BLOCK, buf_,
-                                    reinterpret_cast<fftw_complex*>(buf_), s.comm, flags | FFTW_MPI_TRANSPOSED_OUT);
-  bwd_ = fftw_mpi_plan_many_dft_c2r(g.dim, n, 1, FFTW_MPI_DEFAULT_BLOCK, FFTW_MPI_DEFAULT_BLOCK,
-                                    reinterpret_cast<fftw_complex*>(buf_), buf_, s.comm, flags | FFTW_MPI_TRANSPOSED_IN);
+  {
+    std::optional<engine::WisdomSetAside<double>> aside;  // an estimate plan independent of earlier measured ones
+    if (planner == engine::Planner::estimate) aside.emplace();
+    fwd_ = fftw_mpi_plan_many_dft_r2c(g.dim, n, 1, FFTW_MPI_DEFAULT_BLOCK, FFTW_MPI_DEFAULT_BLOCK, buf_,
+                                      reinterpret_cast<fftw_complex*>(buf_), s.comm, flags | FFTW_MPI_TRANSPOSED_OUT);
+    bwd_ = fftw_mpi_plan_many_dft_c2r(g.dim, n, 1, FFTW_MPI_DEFAULT_BLOCK, FFTW_MPI_DEFAULT_BLOCK,
+                                      reinterpret_cast<fftw_complex*>(buf_), buf_, s.comm, flags | FFTW_MPI_TRANSPOSED_IN);
+  }
   if (!fwd_ || !bwd_) throw RuntimeError("FFTW-MPI planning failed");
 }
 

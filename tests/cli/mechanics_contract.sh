@@ -68,6 +68,8 @@ PY
 [ "$(grep -c '<Time Value' out/fracA/fields.xmf)" = "$(grep -c '<Time Value' out/fracB/fields.xmf)" ] && ok \
   || bad "the restart in place lost outputs of its series: $(grep -c '<Time Value' out/fracA/fields.xmf) vs $(grep -c '<Time Value' out/fracB/fields.xmf)"
 grep -q checkpoint_000025.h5 out/fracB/summary.json && ok || bad "the continued summary does not list the kept checkpoint"
+# ... and its energy history: the rows through the checkpoint's step kept, the rest recomputed, the same bytes.
+cmp -s out/fracA/energy_history.csv out/fracB/energy_history.csv && ok || bad "the restart in place lost energy_history.csv rows"
 bad_case() {  # name pattern yaml-edit...
   local name="$1" pat="$2"; shift 2
   sed "$@" good.yaml > "$name.yaml"
@@ -103,10 +105,19 @@ bad_case floatG0  "precision: precision: float is for elastic runs" -e 's/rho: 1
 bad_case floatst  "precision: precision: float is for time.integrator: verlet" -e 's/integrator: verlet/integrator: static/' -e 's/^time:/precision: float\ntime:/'
 bad_case body     "body_force: expected a list of 2 expressions" -e 's/^time:/body_force: [1, 2, 3]\ntime:/'
 bad_case expr     "does not parse" -e 's/^time:/body_force: ["x^^2", 0]\ntime:/'
+bad_case cutall   "domain.cutouts: the cutouts cover every node of Omega" \
+  -e 's/hi: \[1, 0.5\]}/hi: [1, 0.5]}\n  cutouts: [{shape: sphere, center: [0.5, 0.25], radius: 5}]/'
+bad_case nonode   "domain.omega: the Omega box holds no node of the grid \(increase discretization.cells, or reduce horizon" -e 's/horizon: 0.15/horizon: 5/'
 bad_case fftsize  "discretization.fft_size: expected one of exact \| friendly" -e 's/cells: \[28, 16\]}/cells: [28, 16], fft_size: fast}/'
 bad_case fftper   "discretization.fft_size: a periodic domain is its own box" \
   -e 's/cells: \[28, 16\]}/cells: [28, 16], fft_size: friendly}/' -e 's/hi: \[1, 0.5\]}/hi: [1, 0.5]}\n  periodic: true/' \
   -e '/x-:/d' -e '/x+:/d' -e 's/^boundary:/boundary: {}/'
+# Loads beyond double's range: a runtime error (exit 1) that says what overflowed, not the time step when the solve is
+# static or dt is within the stability limit.
+sed -e 's/value: \[0.01, 0\]/value: [1e300, 0]/' -e 's#out/good#out/overflow#' good.yaml > overflow.yaml
+expect 1 "time.dt = .* is within the stability limit .*, so check the loads" -- "$H" run overflow.yaml -q
+sed -i -e 's/integrator: verlet/integrator: static/' overflow.yaml
+expect 1 "the static solve overflowed \\(check the loads" -- "$H" run overflow.yaml -q --force
 # fft_size: friendly grows the box to 7-smooth node counts (34 x 17 -> 35 x 18) at the same spacing: the fracture
 # run equals the exact box's to round-off of the transforms, at the same dt (the automatic dt differs by ~1e-3: the
 # symbol's maximum is sampled on the box's frequencies).

@@ -4,11 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "horizon/core/deck.hpp"
+#include "horizon/core/output.hpp"
 #include "horizon/mechanics/model.hpp"
+#include "support/run_deck.hpp"
 
 namespace {
 
@@ -124,15 +129,18 @@ MechanicsSpec spec_text(const std::string& text) {
   return read_spec(d.root());
 }
 
+// A free 2D plate (all faces free: bonds cut at the surface), state-based, with an initial velocity field; `cells`,
+// `time` and `output` as YAML flow text.
+std::string free_plate(const std::string& cells, const std::string& time, const std::string& output) {
+  return "problem: mechanics\nhorizon: 0.06\nmaterial: {model: state_based, E: 3.0, nu: 0.2, rho: 2.0}\n"
+         "domain: {omega: {lo: [0, 0], hi: [1, 0.6]}}\ndiscretization: {cells: " + cells + ", planner: estimate}\n"
+         "initial: {v: [\"sin(3*x)*y\", \"cos(2*y)*x^2\"]}\ntime: " + time + "\noutput: " + output + "\n";
+}
+
 }  // namespace
 
 TEST(MechanicsDynamics, VerletShadowEnergyIsConservedToRoundOff) {
-  // A free 2D plate (all faces free: bonds cut at the surface), state-based, with an initial velocity field.
-  const std::string text =
-      "problem: mechanics\nhorizon: 0.06\nmaterial: {model: state_based, E: 3.0, nu: 0.2, rho: 2.0}\n"
-      "domain: {omega: {lo: [0, 0], hi: [1, 0.6]}}\ndiscretization: {cells: [60, 40], planner: estimate}\n"
-      "initial: {v: [\"sin(3*x)*y\", \"cos(2*y)*x^2\"]}\ntime: {t_final: 1, safety: 0.8}\noutput: {fields: false}\n";
-  MechanicsSpec s = spec_text(text);
+  MechanicsSpec s = spec_text(free_plate("[60, 40]", "{t_final: 1, safety: 0.8}", "{fields: false}"));
   Model model(s, 1);
   model.start();
   const double e0 = model.state().kinetic + model.state().elastic;
@@ -204,4 +212,30 @@ TEST(MechanicsDynamics, ModeICrackDissipatesAboutG0TimesArea) {
   std::printf("mode-I strip: crack length %.4g m (branching at x = %s), E_frac = %.4g J/m, G0 L = %.4g J/m, ratio %.3f; "
               "ledger (total - E0)/E0 = %.2e\n", length, j["branching_position"].dump().c_str(), frac, 3.8 * length,
               frac / (3.8 * length), (total - e0) / e0);
+}
+
+TEST(MechanicsDynamics, CheckpointWritesTheEnergyHistoryThroughItsStep) {
+  // A run killed after a checkpoint must find the energy rows of every step up to it on disk (restart in place then
+  // keeps them): the model writes energy_history.csv with each checkpoint, not only at outputs.
+  MechanicsSpec s = spec_text(free_plate("[30, 20]", "{t_final: 1}", "{fields: false, energy_every: 1}"));
+  const auto dir = horizon::testing::fresh_dir("mech-history");
+  OutputDir out(dir, false);
+  Model model(s, 1, &out);
+  model.start();
+  double t = 0;
+  for (int n = 1; n <= 7; ++n) {
+    double dt = s.time.dt;
+    model.step(t, dt);
+    EXPECT_TRUE(model.after_step(n, t).empty());
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "energy_history.csv")) << "no output yet";
+  (void)model.checkpoint(t);
+  std::ifstream in(dir / "energy_history.csv");
+  std::string line;
+  std::vector<int> steps;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("step,t,kinetic,elastic", 0), 0u) << line;
+  while (std::getline(in, line)) steps.push_back(std::stoi(line.substr(0, line.find(','))));
+  EXPECT_EQ(steps, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7}));
+  std::filesystem::remove_all(dir);
 }

@@ -46,6 +46,8 @@ std::vector<double> omega_mask(const Domain& d);
 std::array<double, 3> node_point(const Grid& g, std::int64_t i, std::int64_t j, std::int64_t l);
 /// Is point p in Omega (closed box, open cutouts)? Tolerance 1e-9 of the spacing on the box faces.
 bool in_omega(const Grid& g, const DomainSpec& s, const std::array<double, 3>& p);
+/// Does some node of g lie in Omega (in_omega)? Stops at the first one (a full pass only when there is none).
+bool omega_holds_a_node(const Grid& g, const DomainSpec& s);
 
 /// Classifies every node. Gamma by the layer rule is found with an FFT convolution of the Omega mask with
 /// the ball |xi| <= delta (O(N log N)).

@@ -67,11 +67,30 @@ std::filesystem::path wisdom_dir();
 /// The wisdom file for one transform: fftw-wisdom-<double|float>-<Nz>x<Ny>x<Nx>-t<threads>.txt.
 std::filesystem::path wisdom_file(const Grid& g, Precision p, int threads);
 
+/// While alive, FFTW's accumulated wisdom of precision T is set aside (exported and forgotten; restored by the
+/// destructor), so that an FFTW_ESTIMATE plan made meanwhile depends on the problem alone. FFTW_ESTIMATE otherwise
+/// uses any wisdom the process holds for the problem (FFTW manual, "Planner Flags"), e.g. a plan measured earlier in
+/// the same process for a grid of that size, whose choice depends on timings: `planner: estimate` runs (the
+/// reproducible setting) would then differ in the last bits with the process's history. Not safe against planning on
+/// another thread meanwhile: BasicFftPair uses it under its planner lock; the FFTW-MPI slab plans are made on one thread.
+template <class T>
+class WisdomSetAside {
+ public:
+  WisdomSetAside();
+  ~WisdomSetAside();
+  WisdomSetAside(const WisdomSetAside&) = delete;
+  WisdomSetAside& operator=(const WisdomSetAside&) = delete;
+
+ private:
+  std::string saved_;
+};
+
 /// Forward r2c and backward c2r plans on one padded buffer (grid.padded_size() elements), in place.
 /// Plans are made at construction (FFTW_MEASURE/PATIENT overwrite the buffer: construct before filling).
 /// FFTW's c2r is unnormalised: backward(forward(u)) = N u. T is double (fftw) or float (fftwf).
 /// forward(b)/backward(b) execute the same plans on another buffer b of the same size and alignment
-/// (any fftw_malloc'd or BasicAlignedBuffer storage), still in place.
+/// (any fftw_malloc'd or BasicAlignedBuffer storage), still in place. Planner::estimate plans are made with the
+/// wisdom set aside (WisdomSetAside): the same plans in every process.
 template <class T>
 class BasicFftPair {
  public:

@@ -8,6 +8,11 @@
 
 namespace horizon::io {
 
+/// The lines of the CSV file `path` up to and including the last row with step <= `through_step` (rows start with
+/// their integer step), header first, when the file exists and its first line is `header`; else `header` alone.
+/// Each line ends in a newline. For continuing a run's CSV in place after a restart from step `through_step`.
+std::string csv_rows_through(const std::filesystem::path& path, const std::string& header, std::int64_t through_step);
+
 /// Rows "step,t,v0,v1,..." appended to a file and flushed at every flush() (the run loop flushes at outputs and
 /// checkpoints), so a killed run keeps every row up to its last flush. Values are written with 17 significant digits.
 class CsvStream {

@@ -18,7 +18,9 @@ namespace horizon::mechanics {
 /// summary (energy, max_damage, crack_length, errors against `exact`).
 class Model final : public engine::Model {
  public:
-  Model(const MechanicsSpec& spec, int threads);
+  /// `out`: the run's output directory, where energy_history.csv is also written at checkpoints and the summary
+  /// (null in tests that drive the model without a run).
+  Model(const MechanicsSpec& spec, int threads, const OutputDir* out = nullptr);
   ~Model() override;
   void start() override;
   void restore(const io::Checkpoint& c) override;
@@ -46,15 +48,19 @@ class Model final : public engine::Model {
   void energy_row(std::int64_t step, double t);
   double crack_tip();
   nlohmann::json crack_measures();
+  std::string not_finite_hint() const;
+  void write_history(const OutputDir& out);
 
   const MechanicsSpec& spec_;
   int threads_;
+  const OutputDir* out_ = nullptr;  // the run's output directory (null: tests); outlives the model
   std::unique_ptr<System> sys_;
   std::unique_ptr<Stepper> stepper_;
   State st_;
   std::unique_ptr<io::FieldSeriesWriter> series_;
   std::string energy_csv_;
-  bool restarted_ = false;
+  bool restarted_ = false, history_continued_ = false;
+  std::int64_t restart_step_ = 0;
   double restart_t_ = 0, tip0_ = 0, energy0_ = 0, last_tip_ = 0;
   std::int64_t last_tip_broken_ = -1;
   std::vector<std::array<double, 2>> tip_history_;  // (t, tip) while the crack grows
