@@ -6,10 +6,13 @@
 # Usage: tools/bench_time_to_solution.sh [HORIZON] [OUTDIR]
 #   env: CELLS (128), THREADS ("1 2"), EULER_T (0.2), BASE=binary (an older horizon run side by side: adaptive bdf2,
 #        double), REF_RERUN=1 (redo the cached reference), QUICK=1 (2 threads only, no rkl2 rows), EXACT_REF=1 (also
-#        an exact-in-time reference by the exponential integrator: a "vs exact" column and the reference's own error)
-# Rows: adaptive BDF2 (rtol 5e-4, atol 5e-6: the best deck setting), double and float, and adaptive RKL2 (rtol 1e-3)
-# per thread count; BDF2 at rtol 2e-4, 1e-3, 2e-3 (double, float) with the last thread count for the curves.
-# About 4 minutes at 128^3 on the 2-core machine (plus 1 for the reference on the first run).
+#        an exact-in-time reference by the exponential integrator: a "vs exact" column and the reference's own error),
+#        REPEAT=n (the per-thread rows n times, interleaved, each row keeping its fastest run: on a VM whose speed
+#        drifts between runs the minimum is the run least disturbed)
+# Rows: adaptive BDF2 (rtol 5e-4, atol 5e-6: its best setting) and BDF2 with time.lift: box (rtol 5e-3, atol 5e-5:
+# its best setting), double and float, and adaptive RKL2 (rtol 1e-3) per thread count; BDF2 at rtol 2e-4, 1e-3, 2e-3
+# and lifted BDF2 at 2e-3, 1e-2 (double, float) with the last thread count for the curves.
+# About 5 minutes at 128^3 on the 2-core machine (plus 1 for the reference on the first run).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 H=${1:-$ROOT/build/default/horizon}
@@ -23,6 +26,8 @@ D=$ROOT/examples/diffusion-3d-cube-cutout/deck.yaml
 C=(discretization.cells="[$CELLS,$CELLS,$CELLS]" reference=null output.fields=false output.slices=false output.every=0
    output.checkpoint_every=0 time.t_final=1 -q --force)
 BDF=(time.integrator=bdf2 time.dt=0.05 time.rtol=5e-4 time.atol=5e-6)
+# time.lift: box (BDF2 on v = u - W, W the exact solution of the box without the cutout): its best setting.
+LIFT=(time.integrator=bdf2 time.dt=0.05 time.rtol=5e-3 time.atol=5e-5 time.lift=box)
 bdf_tol() { echo time.integrator=bdf2 time.dt=0.05 time.rtol="$1" time.atol="$($PY -c "print('%g' % ($1 / 100))")"; }
 mkdir -p "$OUT"
 {
@@ -47,17 +52,36 @@ if [[ -n ${EXACT_REF:-} && ( ! -f $OUT/exact/summary.json || -n ${REF_RERUN:-} )
 fi
 rm -rf "${OUT:?}"/run_*
 run run_euler_double_t2 "$H" 2 time.integrator=euler time.dt=5.5e-5 time.t_final="$EULER_T"
-for th in $THREADS; do
-  [[ -n ${BASE:-} ]] && run "run_base-bdf2_double_t$th" "$BASE" "$th" "${BDF[@]}"
-  run "run_bdf2_double_t$th" "$H" "$th" "${BDF[@]}"
-  run "run_bdf2_float_t$th" "$H" "$th" "${BDF[@]}" precision=float
-  [[ -z ${QUICK:-} ]] && run "run_rkl2_double_t$th" "$H" "$th" time.integrator=rkl2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
+REPEAT=${REPEAT:-1}
+for rep in $(seq "$REPEAT"); do
+  s=""; [[ $REPEAT -gt 1 ]] && s="@$rep"
+  for th in $THREADS; do
+    [[ -n ${BASE:-} ]] && run "run_base-bdf2_double_t$th$s" "$BASE" "$th" "${BDF[@]}"
+    run "run_bdf2_double_t$th$s" "$H" "$th" "${BDF[@]}"
+    run "run_bdf2_float_t$th$s" "$H" "$th" "${BDF[@]}" precision=float
+    run "run_bdf2-lift_double_t$th$s" "$H" "$th" "${LIFT[@]}"
+    run "run_bdf2-lift_float_t$th$s" "$H" "$th" "${LIFT[@]}" precision=float
+    [[ -z ${QUICK:-} ]] && run "run_rkl2_double_t$th$s" "$H" "$th" time.integrator=rkl2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
+  done
 done
+if [[ $REPEAT -gt 1 ]]; then  # each row: a copy of its fastest repetition under the plain name
+  for d in "$OUT"/run_*@1; do
+    base=${d%@1}
+    best=$($PY -c "import json,sys; print(min(sys.argv[1:], key=lambda d: json.load(open(d + '/summary.json'))['wall_seconds']))" "$base"@*)
+    cp -r "$best" "$base"
+  done
+fi
 # The work-precision curves: adaptive BDF2 at other tolerances, double and float, with the last thread count.
 for r in 2e-4 1e-3 2e-3; do
   for p in double float; do
     # shellcheck disable=SC2046
     run "run_bdf2_${p}_t${th}_r$r" "$H" "$th" $(bdf_tol "$r") precision="$p"
+  done
+done
+for r in 2e-3 1e-2; do
+  for p in double float; do
+    # shellcheck disable=SC2046
+    run "run_bdf2-lift_${p}_t${th}_r$r" "$H" "$th" $(bdf_tol "$r") time.lift=box precision="$p"
   done
 done
 $PY "$ROOT/tools/bench_time_to_solution_report.py" "$OUT"

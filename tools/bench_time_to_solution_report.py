@@ -12,6 +12,12 @@ TIMES = (0.05, 0.1, 0.2, 0.5, 1.0)
 GOAL_PROBE, GOAL_MEAN = 3e-4, 1.5e-4  # issue 17's accuracy criterion
 
 
+def completed(d):
+    """A run that finished (an interrupted one writes its summary too)."""
+    f = os.path.join(d, "summary.json")
+    return os.path.isfile(f) and json.load(open(f)).get("status") == "completed"
+
+
 def load(d):
     s = json.load(open(os.path.join(d, "summary.json")))
     a = np.genfromtxt(os.path.join(d, "probes.csv"), delimiter=",", names=True)
@@ -32,16 +38,17 @@ def probe_error(a, ra, t_end=1.0):
 
 def main(out):
     rs, ra = load(os.path.join(out, "ref"))
-    exact = os.path.isfile(os.path.join(out, "exact", "summary.json"))
+    exact = completed(os.path.join(out, "exact"))
     es, ea = load(os.path.join(out, "exact")) if exact else (None, None)
     rows = []
     for name in sorted(os.listdir(out)):
-        if not name.startswith("run_") or not os.path.isfile(os.path.join(out, name, "summary.json")):
+        if not name.startswith("run_") or "@" in name or not completed(os.path.join(out, name)):
             continue
         s, a = load(os.path.join(out, name))
         parts = name[4:].split("_")  # run_<integrator>_<precision>_t<threads>[_r<rtol>]
         integ, prec, th = parts[0], parts[1], int(parts[2][1:])
-        rtol = parts[3][1:] if len(parts) > 3 else ("5e-4" if integ.endswith("bdf2") else "1e-3" if integ == "rkl2" else "—")
+        default = {"bdf2": "5e-4", "base-bdf2": "5e-4", "bdf2-lift": "5e-3", "rkl2": "1e-3"}
+        rtol = parts[3][1:] if len(parts) > 3 else default.get(integ, "—")
         t_end = float(a["t"][-1])
         err = probe_error(a, ra, t_end)
         err_exact = probe_error(a, ea, t_end) if exact else None
@@ -54,8 +61,10 @@ def main(out):
             wall, pairs = wall * f, int(round(pairs * f))
         dmean = None if extrap else abs(s["mean_u"] - rs["mean_u"])
         dbl = s.get("step_cost", {}).get("operator_applies_double")
+        reps = sorted(json.load(open(os.path.join(out, n, "summary.json")))["wall_seconds"]
+                      for n in os.listdir(out) if n.startswith(name + "@") and completed(os.path.join(out, n)))
         rows.append(dict(name=name, integ=integ, prec=prec, th=th, steps=s["steps"], pairs=pairs, wall=wall, err=err,
-                         dmean=dmean, extrap=extrap, dbl=dbl, rtol=rtol, err_exact=err_exact))
+                         dmean=dmean, extrap=extrap, dbl=dbl, rtol=rtol, err_exact=err_exact, reps=reps))
     euler = next((r for r in rows if r["integ"] == "euler"), None)
     lines = ["| run | integrator | rtol | precision | threads | steps | FFT pairs | wall s | max probe diff | \\|Δ mean_u\\| | "
              "goal accuracy? | vs Euler (2 thr) | vs exact | notes |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -67,6 +76,8 @@ def main(out):
             note = "wall and pairs extrapolated in steps from the run to t_final < 1"
         elif r["prec"] == "float" and r["dbl"] is not None:
             note = f"{r['dbl']} of the operator applies in double (explicit start, forcing)"
+        if len(r["reps"]) > 1:  # REPEAT: the fastest of interleaved repetitions
+            note += ("; " if note else "") + "fastest of " + " / ".join(f"{w:.2f}" for w in r["reps"]) + " s"
         label = "base" if r["integ"].startswith("base-") else "this tree"
         dm = "—" if r["dmean"] is None else f"{r['dmean']:.1e}"
         lines.append(f"| {label} | {r['integ'].replace('base-', '')} | {r['rtol']} | {r['prec']} | {r['th']} | {r['steps']} | "
@@ -91,7 +102,7 @@ def main(out):
         series.setdefault((r["integ"], r["prec"], r["th"]), []).append(r)
     for (integ, prec, th), rs in sorted(series.items()):
         rs.sort(key=lambda r: r["wall"])
-        c = {"euler": "k", "bdf2": "C0", "rkl2": "C2", "base-bdf2": "C3"}.get(integ, "C4")
+        c = {"euler": "k", "bdf2": "C0", "bdf2-lift": "C1", "rkl2": "C2", "base-bdf2": "C3"}.get(integ, "C4")
         ls = "-" if th == 2 else "--"
         ax.loglog([r["wall"] for r in rs], [r["err"] for r in rs], ls, marker="o" if prec == "double" else "s",
                   color=c, mfc=c if prec == "double" else "none", ms=7,

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "horizon/core/errors.hpp"
+#include "horizon/diffusion/box_lift.hpp"
 #include "horizon/diffusion/rkl2.hpp"
 
 namespace horizon::diffusion {
@@ -38,6 +39,10 @@ class Bdf2Stepper final : public Stepper {
     xc_.resize(n);
     xp_.resize(n);
     h_next_ = cfg.dt_initial > 0 ? cfg.dt_initial : 1e-3 * cfg.dt;
+    if (cfg.lift) {  // time.lift: box: the unknowns are v = u - W (EcSystem adds W back), the rest is unchanged
+      lift_ = std::make_unique<BoxLift>(system.spec(), system.domain().omega);
+      sys_.set_lift(lift_.get());
+    }
     if (cfg.adaptive) {
       rk_ = std::make_unique<Rkl2Step>(sys_, cfg.rate, cfg.safety);
       rk_->set_precise_stages(true);  // precision float: the explicit start in double (its estimate sees float noise)
@@ -50,6 +55,7 @@ class Bdf2Stepper final : public Stepper {
   void start(double* u, double t0) override {
     std::vector<double> x(sys_.size());
     sys_.gather(u, x.data());
+    sys_.unlift(t0, x.data());
     sys_.expand(x.data(), t0, u);
     resume(u, t0);
   }
@@ -71,6 +77,7 @@ class Bdf2Stepper final : public Stepper {
     if (hist_.empty()) {
       hist_.emplace_front(sys_.size());
       sys_.gather(u, hist_.front().data());
+      sys_.unlift(t, hist_.front().data());  // time.lift: v = u - W(t)
     }
     if (!cfg_.adaptive) {
       take(t, dt, false);
@@ -125,7 +132,7 @@ class Bdf2Stepper final : public Stepper {
     const double* y = rk_->take(x0.data(), f0_.data(), t, h, s, xc_.data());  // Y_s written into xc_
     rk_->rhs_of_last(t + h, f1_.data());
     pending_h_ = h;
-    return rk_->error_ratio(x0.data(), f0_.data(), y, f1_.data(), h, s, cfg_.rtol, cfg_.atol, cfg_.rms);
+    return rk_->error_ratio(x0.data(), f0_.data(), y, f1_.data(), h, s, cfg_.rtol, cfg_.atol, cfg_.rms, t);
   }
 
   // Computes xc_ = x^{n+1} for the step t -> t + h (history in hist_, steps in hs_). Returns the scaled error
@@ -191,9 +198,14 @@ class Bdf2Stepper final : public Stepper {
     double err = 0, sq = 0;
     const double* C = xc_.data();
     const double atol = cfg_.atol, rtol = cfg_.rtol;
-#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static) reduction(max : err) reduction(+ : sq)
+    // time.lift: the tolerance scales with u = v + W.
+    const double* W0 = sys_.lift() ? sys_.lift_tables(t).w : nullptr;
+    const double* W1 = sys_.lift() ? sys_.lift_tables(t + h).w : nullptr;
+    const std::uint32_t* layer = sys_.lift() ? sys_.lift()->layer_of_omega().data() : nullptr;
+#pragma omp parallel for num_threads(sys_.threads()) schedule(static) reduction(max : err) reduction(+ : sq)
     for (std::size_t i = 0; i < n; ++i) {
-      const double sc = atol + rtol * std::max(std::abs(C[i]), std::abs(X0[i]));
+      const double a0 = W0 ? X0[i] + W0[layer[i]] : X0[i], a1 = W1 ? C[i] + W1[layer[i]] : C[i];
+      const double sc = atol + rtol * std::max(std::abs(a1), std::abs(a0));
       const double r = std::abs(cp * (C[i] - P[i])) / sc;
       err = std::max(err, r);
       sq += r * r;
@@ -223,6 +235,7 @@ class Bdf2Stepper final : public Stepper {
   std::deque<std::vector<double>> hist_;  // x^n, x^{n-1}, x^{n-2}
   std::deque<double> hs_;                 // h_{n-1}, h_{n-2} (the steps that produced hist_[0], hist_[1])
   std::vector<double> rhs_, f_, xc_, xp_;
+  std::unique_ptr<BoxLift> lift_;  // time.lift: box (the unknowns are v = u - W; sys_ adds W back)
   std::unique_ptr<Rkl2Step> rk_;  // adaptive: explicit start
   std::vector<double> f0_, f1_;   // F(x^n), F(x^{n+1}) of the explicit start
   bool explicit_ = false, f0_valid_ = false, stale_ = false;

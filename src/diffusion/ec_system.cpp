@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "horizon/diffusion/box_lift.hpp"
+
 namespace horizon::diffusion {
 
 EcSystem::EcSystem(DiffusionSystem& sys) : sys_(sys), d_(sys.domain()), threads_(sys.threads()) {
@@ -39,10 +41,38 @@ void EcSystem::op(const double* U, double* LU, double t, bool precise) {
 void EcSystem::expand(const double* x, double t, double* u) {
   const std::int64_t n = std::int64_t(d_.omega.size());
   const std::int64_t* om = d_.omega.data();
+  if (lift_) {
+    const double* W = lift_tables(t).w;
+    const std::uint32_t* layer = lift_->layer_of_omega().data();
 #pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) u[om[q]] = x[q];
+    for (std::int64_t q = 0; q < n; ++q) u[om[q]] = x[q] + W[layer[q]];
+  } else {
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t q = 0; q < n; ++q) u[om[q]] = x[q];
+  }
   constraints_at(t);
   sys_.constrain(u);
+}
+
+EcSystem::LiftTables EcSystem::lift_tables(double t) {
+  for (auto& c : lift_cache_)
+    if (c.t == t) return {c.w.data(), c.wdot.data()};
+  Cached& c = lift_cache_[std::size_t(lift_next_)];  // two slots: a stage's W'(t_prev) and W(t_next) side by side
+  lift_next_ ^= 1;
+  c.t = t;
+  c.w.resize(std::size_t(lift_->nodes()));
+  c.wdot.resize(std::size_t(lift_->nodes()));
+  lift_->tables(t, c.w.data(), c.wdot.data());
+  return {c.w.data(), c.wdot.data()};
+}
+
+void EcSystem::unlift(double t, double* x) {
+  if (!lift_) return;
+  const double* W = lift_tables(t).w;
+  const std::uint32_t* layer = lift_->layer_of_omega().data();
+  const std::int64_t n = std::int64_t(d_.omega.size());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) x[q] -= W[layer[q]];
 }
 
 void EcSystem::apply_field(double t, bool precise) {
@@ -75,10 +105,22 @@ void EcSystem::rhs_field(const double* U, double t, double* f, bool precise) {
 void EcSystem::rhs(const double* x, double t, double* f, bool precise) {
   expand(x, t, U_.data());
   rhs_field(U_.data(), t, f, precise);
+  if (lift_) {
+    const double* D = lift_tables(t).wdot;
+    const std::uint32_t* layer = lift_->layer_of_omega().data();
+    const std::int64_t n = std::int64_t(d_.omega.size());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t q = 0; q < n; ++q) f[q] -= D[layer[q]];
+  }
 }
 
 void EcSystem::forcing(double t, double* f) {
   const NodeFunction* src = sys_.source();
+  if (lift_) {  // F_v(0, t) = F(W(t), t) - W'(t): one apply per call (W depends on t)
+    std::fill(f, f + d_.omega.size(), 0.0);
+    rhs(f, t, f, true);  // expand reads x = f before rhs_field writes it
+    return;
+  }
   const bool constant = !sys_.constraints().depends_on_time() && (!src || !src->depends_on_time());
   if (constant && f0_ready_) {
     std::copy(f0_.begin(), f0_.end(), f);

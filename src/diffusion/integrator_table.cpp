@@ -106,6 +106,7 @@ IntegratorConfig integrator_config(const DiffusionSpec& s) {
   c.penalty = s.penalty;
   c.precision = s.precision;
   c.fused = s.fused();
+  c.lift = s.time.lift == "box";
   return c;
 }
 

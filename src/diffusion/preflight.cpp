@@ -144,6 +144,7 @@ int add_stepper_buffers(const MemoryModel& m, preflight::MemoryEstimate& loop, d
     const double vectors = expo ? 5.0 + m.rational_degree  // x, F(0), result, the complex rhs; per pole its solution
                                 : m.adaptive ? row.omega_vectors_adaptive : row.omega_vectors;
     loop.add(fmt::format("{} vectors ({} x |Omega|)", m.integrator, vectors), vectors * 8 * O);
+    if (m.lift) loop.add("time.lift: box (the layer of each Omega node)", 4 * O);
     // GMRES keeps, for the whole run, the basis vectors it has used (restart + 1 at most) and its work vectors. With
     // the periodic FFT preconditioner a time step's solve takes a few iterations, counted as min(restart, 10) + 3; the
     // steady solve from a flat start takes more: min(restart, 30) + 3 (docs/reliability.md).

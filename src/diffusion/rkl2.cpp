@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "horizon/core/errors.hpp"
+#include "horizon/diffusion/box_lift.hpp"
 
 namespace horizon::diffusion {
 
@@ -59,22 +60,43 @@ struct StageCoefficients {
   double mu, nu, c0, mtd, gtd;
 };
 
+// time.lift: the unknowns are v = u - W: the field takes v + W(t_next) (W on the node's layer), and F(v) is F(u) -
+// W'(t_prev) (EcSystem::lift_tables).
+struct LiftView {
+  const std::uint32_t* layer = nullptr;
+  const double* w_next = nullptr;
+  const double* wdot_prev = nullptr;
+};
+
 // One RKL2 stage over Omega: Y_j = mu Y_{j-1} + nu Y_{j-2} + c0 Y_0 + mt h F(Y_{j-1}) + gt h F(Y_0), written to yj
 // and to the field U; F(Y_{j-1}) = LU (+ r) on the padded layout. InPlace: Y_{j-2} is yj itself (read first).
-template <bool InPlace, bool Source>
+template <bool InPlace, bool Source, bool Lifted>
 void stage_pass(std::int64_t N, int th, const std::int64_t* om, double* U, const double* LU, const double* r,
                 const double* ym1, const double* ym2, double* yj, const double* y0, const double* f0,
-                const StageCoefficients& k) {
+                const StageCoefficients& k, const LiftView& lf) {
   const double mu = k.mu, nv = k.nu, c0 = k.c0, mtd = k.mtd, gtd = k.gtd;
 #pragma omp parallel for num_threads(th) schedule(static)
   for (std::int64_t i = 0; i < N; ++i) {
     const std::int64_t p = om[i];
     const double y2 = InPlace ? yj[i] : ym2[i];
-    const double F = Source ? LU[p] + r[p] : LU[p];
+    double F = Source ? LU[p] + r[p] : LU[p];
+    if constexpr (Lifted) F -= lf.wdot_prev[lf.layer[i]];
     const double v = mu * ym1[i] + nv * y2 + c0 * y0[i] + mtd * F + gtd * f0[i];
     yj[i] = v;
-    U[p] = v;
+    if constexpr (Lifted) U[p] = v + lf.w_next[lf.layer[i]];
+    else U[p] = v;
   }
+}
+
+// stage_pass with its compile-time flags chosen at run time.
+template <bool InPlace>
+void stage_pass_for(bool source, bool lifted, std::int64_t N, int th, const std::int64_t* om, double* U,
+                    const double* LU, const double* r, const double* ym1, const double* ym2, double* yj,
+                    const double* y0, const double* f0, const StageCoefficients& k, const LiftView& lf) {
+  if (source && lifted) stage_pass<InPlace, true, true>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k, lf);
+  else if (source) stage_pass<InPlace, true, false>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k, lf);
+  else if (lifted) stage_pass<InPlace, false, true>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k, lf);
+  else stage_pass<InPlace, false, false>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k, lf);
 }
 
 }  // namespace
@@ -89,31 +111,36 @@ const double* Rkl2Step::take(const double* y0, const double* f0, double t, doubl
   // rotate: m1 = Y_{j-1}, m2 = Y_{j-2} (null while Y_{j-2} is the caller's y0, when Y_2 goes to a).
   double* m1 = b_.data();
   double* m2 = nullptr;
+  // Stage j's time (Y_j is evaluated there); the last one is t + h exactly (rhs_of_last).
+  auto stage_time = [&](int j) { return j == s ? t + h : t + C.ct[std::size_t(j)] * h; };
+  const bool lifted = sys_.lift() != nullptr;
+  LiftView lf;
+  if (lifted) lf.layer = sys_.lift()->layer_of_omega().data();
   {
     const double m1h = C.mt[1] * h;
+    const double* W = lifted ? sys_.lift_tables(stage_time(1)).w : nullptr;
 #pragma omp parallel for num_threads(th) schedule(static)
     for (std::int64_t i = 0; i < N; ++i) {
       const double v = y0[i] + m1h * f0[i];
       m1[i] = v;
-      U[om[i]] = v;
+      U[om[i]] = W ? v + W[lf.layer[i]] : v;
     }
   }
   for (int j = 2; j <= s; ++j) {
-    sys_.apply_field(t + C.ct[std::size_t(j - 1)] * h, precise_stages_);  // F(Y_{j-1}) at its stage time
+    const double tp = stage_time(j - 1);
+    sys_.apply_field(tp, precise_stages_);  // F(Y_{j-1}) at its stage time
     const double* LU = sys_.applied();
     const double* r = sys_.source();
+    if (lifted) {
+      lf.wdot_prev = sys_.lift_tables(tp).wdot;
+      lf.w_next = sys_.lift_tables(stage_time(j)).w;
+    }
     const double mu = C.mu[std::size_t(j)], nv = C.nu[std::size_t(j)], c0 = 1.0 - mu - nv;
     const double mtd = C.mt[std::size_t(j)] * h, gtd = C.gt[std::size_t(j)] * h;
     double* yj = j == s && out ? out : m2 ? m2 : a_.data();
     const StageCoefficients k{mu, nv, c0, mtd, gtd};
-    if (m2 && yj == m2) {
-      if (r) stage_pass<true, true>(N, th, om, U, LU, r, m1, nullptr, yj, y0, f0, k);
-      else stage_pass<true, false>(N, th, om, U, LU, r, m1, nullptr, yj, y0, f0, k);
-    } else {
-      const double* ym2 = m2 ? m2 : y0;
-      if (r) stage_pass<false, true>(N, th, om, U, LU, r, m1, ym2, yj, y0, f0, k);
-      else stage_pass<false, false>(N, th, om, U, LU, r, m1, ym2, yj, y0, f0, k);
-    }
+    if (m2 && yj == m2) stage_pass_for<true>(r, lifted, N, th, om, U, LU, r, m1, nullptr, yj, y0, f0, k, lf);
+    else stage_pass_for<false>(r, lifted, N, th, om, U, LU, r, m1, m2 ? m2 : y0, yj, y0, f0, k, lf);
     m2 = m1;
     m1 = yj;
   }
@@ -126,8 +153,10 @@ void Rkl2Step::rhs_of_last(double t, double* f) {
   const double* r = sys_.source();
   const std::int64_t N = std::int64_t(sys_.size());
   const std::int64_t* om = sys_.domain().omega.data();
+  const double* D = sys_.lift() ? sys_.lift_tables(t).wdot : nullptr;
+  const std::uint32_t* layer = D ? sys_.lift()->layer_of_omega().data() : nullptr;
 #pragma omp parallel for num_threads(sys_.threads()) schedule(static)
-  for (std::int64_t i = 0; i < N; ++i) f[i] = LU[om[i]] + (r ? r[om[i]] : 0.0);
+  for (std::int64_t i = 0; i < N; ++i) f[i] = LU[om[i]] + (r ? r[om[i]] : 0.0) - (D ? D[layer[i]] : 0.0);
 }
 
 double rkl2_error_constant(int s) {
@@ -139,16 +168,25 @@ double rkl2_error_constant(int s) {
 }
 
 double Rkl2Step::error_ratio(const double* y0, const double* f0, const double* y, const double* f1, double h, int s,
-                             double rtol, double atol, bool rms) const {
+                             double rtol, double atol, bool rms, double t) const {
   const std::int64_t N = std::int64_t(sys_.size());
   // [12 (y0 - y) + 6 h (f0 + f1)] = h^3 u_ttt + O(h^4); times the stage count's error constant.
   const double k = rkl2_error_constant(s);
   const double c12 = 12.0 * k, c6 = 6.0 * h * k;
+  // time.lift: the tolerance scales with u = v + W (W at t and t + h on the node's layer).
+  const double *W0 = nullptr, *W1 = nullptr;
+  const std::uint32_t* layer = nullptr;
+  if (sys_.lift() && !std::isnan(t)) {
+    W0 = sys_.lift_tables(t).w;
+    W1 = sys_.lift_tables(t + h).w;
+    layer = sys_.lift()->layer_of_omega().data();
+  }
   double err = 0, sq = 0;
-#pragma omp parallel for simd num_threads(sys_.threads()) schedule(static) reduction(max : err) reduction(+ : sq)
+#pragma omp parallel for num_threads(sys_.threads()) schedule(static) reduction(max : err) reduction(+ : sq)
   for (std::int64_t i = 0; i < N; ++i) {
     const double est = c12 * (y0[i] - y[i]) + c6 * (f0[i] + f1[i]);
-    const double sc = atol + rtol * std::max(std::abs(y0[i]), std::abs(y[i]));
+    const double a0 = W0 ? y0[i] + W0[layer[i]] : y0[i], a1 = W1 ? y[i] + W1[layer[i]] : y[i];
+    const double sc = atol + rtol * std::max(std::abs(a0), std::abs(a1));
     const double r = std::abs(est) / sc;
     err = std::max(err, r);
     sq += r * r;

@@ -131,6 +131,10 @@ const schema::Schema& diffusion_schema() {
       range(key("time.stages", Type::integer, "", "fixed-step rkl2: a stage count (at least the stable one)"), 2, 100000),
       range(key("time.rational_degree", Type::integer, "8",
                 "exponential: degree n of the CF approximation of exp (even, 2-14; error ~9.3^-n of |u|)"), 2, 14),
+      choice("time.lift", {"none", "box"}, "none",
+             "bdf2: box integrates v = u - W, W the exact solution of the Omega box without its cutouts (cosine/sine "
+             "modes along one axis: constant Dirichlet data on that axis, zero-flux Neumann faces, u0 of that axis, "
+             "nearest mirror): the initial layer of incompatible data is W's, not the steps'"),
       key("solver", Type::map, "", "GMRES of the implicit and steady solvers"),
       range(key("solver.tol", Type::number, "1e-08", "relative residual"), 0, 1, true, true),
       range(key("solver.max_iterations", Type::integer, "500", "total inner iterations per solve"), 1, 1e9),

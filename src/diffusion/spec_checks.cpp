@@ -397,6 +397,7 @@ preflight::MemoryEstimate preflight_memory(const DeckNode& root, const Diffusion
   m.bc_time = !boundary_time_dependence(s, false).empty();
   m.krylov_restart = s.time.krylov.restart;
   m.rational_degree = s.time.rational_degree;
+  m.lift = s.time.lift == "box";
   m.adaptive = s.time.adaptive;
   m.delta = s.delta;
   auto og = estimate_omega_gamma(s.grid, s.domain, s.delta);

@@ -14,6 +14,7 @@
 #include "horizon/core/parallel.hpp"
 #include "horizon/core/schema.hpp"
 #include "horizon/core/text.hpp"
+#include "horizon/diffusion/box_lift.hpp"
 #include "horizon/diffusion/device_plan.hpp"
 #include "horizon/diffusion/explicit_stepper.hpp"
 #include "horizon/diffusion/preflight.hpp"
@@ -418,6 +419,12 @@ void read_time(const DeckNode& root, DiffusionSpec& s) {
     root.fail_at("nonlinear", fmt::format("{} needs the linear operator (use rkl2, rk4 or euler for a nonlinear kernel)",
                                           t.integrator));
   read_rational(tm, s);
+  t.lift = tm.choice("lift");
+  if (t.lift == "box") {
+    if (t.integrator != "bdf2") tm.fail_at("lift", "box applies to time.integrator: bdf2 only");
+    if (const std::string why = BoxLift::unsupported(s); !why.empty())
+      tm.fail_at("lift", "box needs " + why);
+  }
 }
 
 // The kernel constant of kernel.normalize, then the stability rate and the step: work proportional to the grid,
@@ -563,6 +570,8 @@ std::string backend_problem(const DiffusionSpec& s, int ranks) {
     if (auto why = device_unsupported_reason(s.direct, s.nonlinear, s.time.integrator); !why.empty()) return why;
     if (s.precision == Precision::f32) return "precision: float runs on the CPU only (the device computes in double)";
   }
+  if (s.time.lift != "none" && s.backend != engine::Backend::cpu)
+    return fmt::format("time.lift: {} runs on the cpu backend only", s.time.lift);
   if (s.backend == engine::Backend::mpi) {
     if (s.geometry) return "a shape-defined Omega (domain.omega: {shape: ...}, boundary.surface/regions) runs serially: "
                            "use backend cpu";

@@ -128,4 +128,15 @@ kill -INT "$pid"; wait "$pid"; rc=$?
 [ "$(json sig/summary.json '["status"]')" = interrupted ] && ok || bad "SIGINT during a bar study: status is not interrupted"
 [ ! -e sig/.horizon.lock ] && ok || bad "SIGINT during a bar study: lock left"
 grep -q "study.csv holds the" sig/summary.json && ok || bad "the interrupted summary does not say what finished"
+# --- time.lift: box (the exact box solution under BDF2): accepted where it applies, refused at its key where not.
+D3="$SRC/examples/diffusion-3d-cube-cutout/deck.yaml"
+L3=(discretization.cells=[24,24,24] time.integrator=bdf2 time.dt=0.05 time.rtol=5e-3 time.atol=5e-5 time.lift=box
+    time.t_final=0.05 reference=null output.fields=false output.slices=false)
+expect 0 "" -- "$H" run "$D3" "${L3[@]}" --out lift -q
+[ "$(json lift/summary.json '["status"]')" = completed ] && ok || bad "a lifted run did not complete"
+expect 2 "time.lift: box applies to time.integrator: bdf2 only" -- "$H" check "$D3" "${L3[@]}" time.integrator=rkl2
+expect 2 "time.lift: box needs an initial condition that varies along the Dirichlet axis z only \\(it depends on x\\)" \
+  -- "$H" check "$D3" "${L3[@]}" initial=x
+expect 2 "time.lift: box needs boundary.mirror: nearest" -- "$H" check "$D3" "${L3[@]}" boundary.mirror=interpolate
+expect 2 "time.lift: expected one of none \\| box" -- "$H" check "$D3" "${L3[@]}" time.lift=yes
 finish

@@ -3,6 +3,7 @@
 #include "horizon/diffusion/common.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -13,6 +14,8 @@
 #include "horizon/engine/fft.hpp"
 
 namespace horizon::diffusion {
+
+class BoxLift;
 
 /// A vector of Omega values, one per entry of Domain::omega (same order), units of u.
 using OmegaVector = std::vector<double>;
@@ -57,6 +60,21 @@ class EcSystem {
   /// f <- F(0, t) (boundary data and source only; double transforms). When neither the boundary data nor the
   /// source depend on t the first result is cached and later calls copy it (no operator apply).
   void forcing(double t, double* f);
+  /// With a lift W (time.lift: box) the unknowns are x = v = u - W and the system is v' = F(v + W(t), t) - W'(t):
+  /// expand and rhs add W(t) to the Omega values and subtract W'(t) from F, forcing(t) is F(W(t), t) - W'(t) (one
+  /// apply per call), jacobian and gather (u as it is) are unchanged. apply_field leaves it to the caller: write
+  /// v + W(t) into field(), read F(v) as applied() + source() - W'(t), with W on the node's layer
+  /// (lift()->layer_of_omega(), lift_tables(t)) fused into the caller's own pass.
+  void set_lift(const BoxLift* lift) { lift_ = lift; }
+  const BoxLift* lift() const { return lift_; }
+  /// W(t) and W'(t) per layer of the lift's axis (cached for the last two times asked).
+  struct LiftTables {
+    const double* w;
+    const double* wdot;
+  };
+  LiftTables lift_tables(double t);
+  /// x <- x - W(t) on Omega (u values to v values); a no-op without a lift.
+  void unlift(double t, double* x);
   /// Number of operator applies so far.
   std::int64_t applies() const { return applies_; }
   /// max over ranks of x (for error ratios).
@@ -82,6 +100,13 @@ class EcSystem {
   double t_set_ = -1e300, t_r_ = -1e300, t_g0_ = -1e300;
   bool g0_ready_ = false;
   std::int64_t applies_ = 0;
+  struct Cached {  // W and W' on the lift's layers at time t
+    double t = std::nan("");
+    std::vector<double> w, wdot;
+  };
+  const BoxLift* lift_ = nullptr;
+  std::array<Cached, 2> lift_cache_;
+  int lift_next_ = 0;
 };
 
 /// Omega vectors as padded fields extended by 0, the input of the periodic preconditioners' transforms, and back.

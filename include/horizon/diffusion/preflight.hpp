@@ -40,6 +40,7 @@ struct MemoryModel {
   int krylov_restart = 40;           ///< solver.restart (GMRES vectors)
   int rational_degree = 8;           ///< exponential: time.rational_degree (its per-pole vectors)
   bool adaptive = false;             ///< time.rtol/atol (adaptive rkl2/bdf2: error-estimate and start vectors)
+  bool lift = false;                 ///< time.lift: box (a 4-byte layer index per Omega node)
   double delta = 0;                  ///< horizon, length units (direct operator stencil)
   std::int64_t omega = 0, gamma = 0;  ///< node counts, estimate_omega_gamma()
   bool gamma_complement = false;     ///< domain.gamma: complement (no dilation FFTs while building the domain)

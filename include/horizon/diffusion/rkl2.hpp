@@ -1,6 +1,7 @@
 // Second-order Runge-Kutta-Legendre super-time-stepping (Meyer, Balsara & Aslam 2014) for the EC system.
 #pragma once
 #include "horizon/diffusion/common.hpp"
+#include <cmath>
 #include <map>
 #include <memory>
 #include <vector>
@@ -44,8 +45,9 @@ class Rkl2Step {
   /// estimate of Sommeijer, Shampine & Verwer 1997, there with C = 1/15), C_s = rkl2_error_constant(s).
   /// rms: the root mean square of the scaled estimate over all Omega nodes (the WRMS norm of CVODE and most ODE
   /// codes) instead of its maximum.
+  /// With a lift (EcSystem::lift()) and the step's start time t the scale is max(|u0_i|, |u_i|), u = v + W.
   double error_ratio(const double* y0, const double* f0, const double* y, const double* f1, double h, int s,
-                     double rtol, double atol, bool rms = false) const;
+                     double rtol, double atol, bool rms = false, double t = std::nan("")) const;
 
  private:
   struct Coefficients {

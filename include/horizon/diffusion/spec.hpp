@@ -58,6 +58,7 @@ struct TimeSpec {
   std::string error_norm = "max";    ///< adaptive: max | rms of the scaled local error over Omega
   int stages = 0;                    ///< rkl2: fixed stage count (0: smallest stable)
   int rational_degree = 8;           ///< exponential: degree n of the CF approximation of exp (2, 4, ..., 14)
+  std::string lift = "none";         ///< bdf2: none | box (BoxLift: the exact solution of the box without cutouts)
   KrylovSettings krylov;
 };
 

@@ -40,6 +40,7 @@ struct IntegratorConfig {
   double penalty = 0;                ///< VP epsilon
   Precision precision = Precision::f64;
   bool fused = false;                ///< take the fused FFT variant (linear fft operator)
+  bool lift = false;                 ///< bdf2: integrate v = u - W, W the exact box solution (time.lift: box)
 };
 IntegratorConfig integrator_config(const DiffusionSpec& spec);
 
