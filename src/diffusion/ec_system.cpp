@@ -55,9 +55,14 @@ void EcSystem::expand(const double* x, double t, double* u) {
 }
 
 EcSystem::LiftTables EcSystem::lift_tables(double t) {
-  for (auto& c : lift_cache_)
-    if (c.t == t) return {c.w.data(), c.wdot.data()};
-  Cached& c = lift_cache_[std::size_t(lift_next_)];  // two slots: a stage's W'(t_prev) and W(t_next) side by side
+  // Two slots, the least recently used one refilled: the tables of the last two times asked stay valid together
+  // (a stage reads W'(t_prev) and writes W(t_next) in one pass).
+  for (int i = 0; i < 2; ++i)
+    if (Cached& c = lift_cache_[std::size_t(i)]; c.t == t) {
+      lift_next_ = 1 - i;
+      return {c.w.data(), c.wdot.data()};
+    }
+  Cached& c = lift_cache_[std::size_t(lift_next_)];
   lift_next_ ^= 1;
   c.t = t;
   c.w.resize(std::size_t(lift_->nodes()));

@@ -96,6 +96,25 @@ TEST(BoxLift, ExactOnTheBoxForEveryAlignmentAndCondition) {
   expect_exact(box_deck(3, 44, {kN, kN, dirichlet(1), dirichlet(0), kN, kN}, "y^2"), "3D Dirichlet on y, whole-sample");
 }
 
+// EcSystem::lift_tables keeps the tables of the last two times asked valid together, whatever the order of hits.
+TEST(BoxLift, TheLastTwoTablesAskedStayValid) {
+  const DiffusionSpec s = read_spec(Deck::from_string(box_deck(1, 64, {dirichlet(0.25), dirichlet(1)}, "0")).root());
+  DiffusionSystem sys(s, make_decomposition(s), 1);
+  EcSystem ec(sys);
+  const BoxLift lift(s, sys.domain().omega);
+  ec.set_lift(&lift);
+  std::vector<double> w1(std::size_t(lift.nodes())), d1(w1.size());
+  lift.tables(1e-3, w1.data(), d1.data());
+  ec.lift_tables(1e-3);
+  ec.lift_tables(2e-3);
+  const EcSystem::LiftTables t1 = ec.lift_tables(1e-3);  // a hit: 1e-3 is now the most recent
+  ec.lift_tables(3e-3);                                  // must replace 2e-3, not 1e-3
+  for (std::size_t r = 0; r < w1.size(); ++r) {
+    ASSERT_EQ(t1.w[r], w1[r]) << r;
+    ASSERT_EQ(t1.wdot[r], d1[r]) << r;
+  }
+}
+
 // s with its first `from` replaced by `to` (the test must find it).
 std::string with(const std::string& s, const std::string& from, const std::string& to) {
   const std::size_t p = s.find(from);

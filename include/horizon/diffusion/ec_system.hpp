@@ -67,7 +67,7 @@ class EcSystem {
   /// (lift()->layer_of_omega(), lift_tables(t)) fused into the caller's own pass.
   void set_lift(const BoxLift* lift) { lift_ = lift; }
   const BoxLift* lift() const { return lift_; }
-  /// W(t) and W'(t) per layer of the lift's axis (cached for the last two times asked).
+  /// W(t) and W'(t) per layer of the lift's axis; the pointers of the last two times asked stay valid together.
   struct LiftTables {
     const double* w;
     const double* wdot;
