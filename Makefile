@@ -72,8 +72,9 @@ test-all: build
 	OMP_WAIT_POLICY=passive ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)
 
 # Micro (Google Benchmark) and macro (`horizon bench`, the 3D cube run) benchmarks, then bench-mechanics and
-# bench-time-to-solution (about 4 minutes of its own, measured). Everything lands in $(BENCH_OUT)/, and
-# $(BENCH_OUT)/benchmarks.md is ready to paste into docs/benchmarks.md. FULL=1 also runs the cube to t = 1 (18,182
+# bench-time-to-solution (about 5 minutes of its own at the VM's usual speed; REPEAT=3 keeps the fastest of 3
+# interleaved runs per row). Everything lands in $(BENCH_OUT)/, and $(BENCH_OUT)/benchmarks.md is ready to paste into
+# docs/benchmarks.md. FULL=1 also runs the cube to t = 1 (18,182
 # steps) in double and float, and the mechanics example at the authors' grid.
 BENCH_OUT ?= out/bench
 bench: deps
