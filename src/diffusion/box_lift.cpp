@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "horizon/diffusion/kernel.hpp"
+#include "horizon/engine/constraints.hpp"
 
 namespace horizon::diffusion {
 namespace {
@@ -30,25 +31,21 @@ double constant_value(const Face& f) {
   return f.value(zero.data());
 }
 
-// First and last node index of the closed Omega box along axis a (in_omega's tolerance of 1e-9 of the spacing).
-std::array<std::int64_t, 2> box_nodes(const Grid& g, const DomainSpec& ds, int a) {
-  const double h = g.spacing[a];
-  return {std::int64_t(std::ceil((ds.omega_lo[a] - g.lo[a]) / h - 1e-9)),
-          std::int64_t(std::floor((ds.omega_hi[a] - g.lo[a]) / h + 1e-9))};
+// First and last node index of the Omega box along the axis of its faces lo and hi (the outermost layers).
+std::array<std::int64_t, 2> box_nodes(const Grid& g, const Face& lo, const Face& hi) {
+  return {first_inner_layer(g, lo), first_inner_layer(g, hi)};
 }
 
 // Does the nearest-node mirror (Constraints, Mirror::nearest) take every Gamma node layer + s k within delta of face
 // f (outward sign s) to layer - s (k - half)? half = 0: reflection about the outermost layer; 1: about the midpoint.
 bool mirrors_as(const Grid& g, const Face& f, std::int64_t layer, double delta, int half) {
   const int a = f.axis, s = f.sign;
-  const double h = g.spacing[a], b = f.position;
-  const std::int64_t depth = std::int64_t(std::floor(delta / h + 1e-9));
+  const double b = f.position;
+  const std::int64_t depth = std::int64_t(std::floor(delta / g.spacing[a] + 1e-9));
   for (std::int64_t k = 1; k <= depth; ++k) {
-    const double dist = s * (g.coord(a, layer + s * k) - b);
-    if (!(dist > 0)) return false;
-    std::int64_t q = std::llround((b - s * dist - g.lo[a]) / h);
-    if (s * (g.coord(a, q) - b) > 1e-9 * h) q = layer;
-    if (q != layer - s * (k - half)) return false;
+    const double xg = g.coord(a, layer + s * k);
+    if (!(s * (xg - b) > 0)) return false;
+    if (nearest_mirror_layer(g, f, xg) != layer - s * (k - half)) return false;
   }
   return true;
 }
@@ -112,10 +109,11 @@ std::string BoxLift::unsupported(const DiffusionSpec& s) {
   int daxis = -1;
   for (int a = 0; a < g.dim; ++a) {
     const Face* f[2] = {find_face(b, a, -1), find_face(b, a, +1)};
-    const auto r = box_nodes(g, s.domain, a);
+    for (int e = 0; e < 2; ++e)
+      if (!f[e]) return fmt::format("a local condition on face {}{}", kAxes[a], e ? '+' : '-');
+    const auto r = box_nodes(g, *f[0], *f[1]);
     int kind[2] = {-1, -1};
     for (int e = 0; e < 2; ++e) {
-      if (!f[e]) return fmt::format("a local condition on face {}{}", kAxes[a], e ? '+' : '-');
       const double v = constant_value(*f[e]);
       if (!std::isfinite(v))
         return fmt::format("constant data on the box faces (face {}: {})", f[e]->name, f[e]->value.text());
@@ -157,10 +155,10 @@ BoxLift::BoxLift(const DiffusionSpec& s, const std::vector<std::int64_t>& omega)
   std::string why;
   axis_ = lift_axis(s, why);
   const int a = axis_;
-  const auto r = box_nodes(g, s.domain, a);
+  const Face& lo = *find_face(s.boundary, a, -1);
+  const auto r = box_nodes(g, lo, *find_face(s.boundary, a, +1));
   first_ = r[0];
   n_ = r[1] - r[0] + 1;
-  const Face& lo = *find_face(s.boundary, a, -1);
   const bool dirichlet = lo.type == BcType::dirichlet;
   const int half = mirror_kind(g, lo, r[0], s.delta);
   layers_ = dirichlet && !half;

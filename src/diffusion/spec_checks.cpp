@@ -275,14 +275,7 @@ void check_expressions(const DeckNode& root, const DiffusionSpec& s) {
 }
 
 void check_domain_not_empty(const DeckNode& root, const DiffusionSpec& s) {
-  const Grid& g = s.grid;
-  const DomainSpec& d = s.domain;
-  // Omega holds nodes (a cutout may cover all of it).
-  if (!engine::omega_holds_a_node(g, d)) {
-    const DeckNode dom = root.child("domain");
-    if (!d.cutouts.empty()) dom.fail_at("cutouts", "the cutouts cover every node of Omega: nothing is left to solve for");
-    dom.child("omega").fail("the Omega box holds no node of the grid (refine discretization.cells)");
-  }
+  engine::require_omega_nodes(root, s.grid, s.domain, "refine discretization.cells");  // a cutout may cover all of it
 }
 
 void check_domain(const DeckNode& root, const DiffusionSpec& s) {

@@ -63,7 +63,7 @@ struct Builder {
     const double xg = p[a];
     const double dist = s * (xg - b);  // > 0: the node is outside this face
     const double xm = b - s * dist;    // the mirror point x_b - d n
-    std::int64_t k0 = (s > 0 ? std::int64_t(std::floor((b - lo) / h + 1e-9)) : std::int64_t(std::ceil((b - lo) / h - 1e-9))) - first;
+    const std::int64_t k0 = first_inner_layer(g, f);
     const double xk0 = g.coord(a, k0);
     const double s0 = s * (b - xk0);  // >= 0, distance from the first interior node to the face
     std::array<double, 3> pb = p;
@@ -88,9 +88,7 @@ struct Builder {
       }
     };
     if (mirror == Mirror::nearest) {
-      std::int64_t q = std::llround((xm - lo) / h) - first;
-      if (s * (g.coord(a, q) - b) > 1e-9 * h) q = k0;
-      node_term(q, 1.0);
+      node_term(nearest_mirror_layer(g, f, xg), 1.0);
       return;
     }
     if (s * (xm - xk0) > 1e-12 * h && s0 > 1e-12 * h) {
@@ -112,6 +110,22 @@ struct Builder {
 };
 
 }  // namespace
+
+std::int64_t first_inner_layer(const Grid& g, const Face& f) {
+  const int a = f.axis;
+  const double b = f.position, h = g.spacing[a], lo = g.lo[a];
+  return (f.sign > 0 ? std::int64_t(std::floor((b - lo) / h + 1e-9)) : std::int64_t(std::ceil((b - lo) / h - 1e-9))) -
+         g.first[a];
+}
+
+std::int64_t nearest_mirror_layer(const Grid& g, const Face& f, double xg) {
+  const int a = f.axis, s = f.sign;
+  const double b = f.position, h = g.spacing[a];
+  const double dist = s * (xg - b);  // > 0: the node is outside this face
+  const double xm = b - s * dist;    // the mirror point x_b - d n
+  const std::int64_t q = std::llround((xm - g.lo[a]) / h) - g.first[a];
+  return s * (g.coord(a, q) - b) > 1e-9 * h ? first_inner_layer(g, f) : q;
+}
 
 Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, BoundarySpec spec, double delta,
                          double nu, int threads)

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "horizon/core/deck.hpp"
 #include "horizon/engine/fft.hpp"
 
 namespace horizon::engine {
@@ -81,6 +82,13 @@ bool omega_holds_a_node(const Grid& g, const DomainSpec& s) {
   const double n = double(g.nodes()), cap = double(1 << 22);
   const std::int64_t k = n > cap ? std::int64_t(std::ceil(std::pow(n / cap, 1.0 / g.dim))) : 1;
   return (k > 1 && any(k)) || any(1);
+}
+
+void require_omega_nodes(const DeckNode& root, const Grid& g, const DomainSpec& s, const std::string& remedy) {
+  if (omega_holds_a_node(g, s)) return;
+  const DeckNode dom = root.child("domain");
+  if (!s.cutouts.empty()) dom.fail_at("cutouts", "the cutouts cover every node of Omega: nothing is left to solve for");
+  dom.fail_at("omega", "the Omega box holds no node of the grid (" + remedy + ")");
 }
 
 std::vector<double> omega_mask(const Domain& d) {

@@ -456,12 +456,8 @@ MechanicsSpec read_spec(const DeckNode& root) {
   read_grid(root, s, s.grid.dim);
   read_material(root, s);
   read_geometry(root, s);
-  if (!engine::omega_holds_a_node(s.grid, s.domain)) {
-    const DeckNode dom = root.child("domain");
-    if (!s.domain.cutouts.empty()) dom.fail_at("cutouts", "the cutouts cover every node of Omega: nothing is left to solve for");
-    dom.fail_at("omega", "the Omega box holds no node of the grid (increase discretization.cells, or reduce horizon: the "
-                         "box grows by it)");
-  }
+  engine::require_omega_nodes(root, s.grid, s.domain,
+                              "increase discretization.cells, or reduce horizon: the box grows by it");
   read_boundary(root, s);
   check_box(root, s);
   const int dim = s.dim();

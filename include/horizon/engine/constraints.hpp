@@ -45,6 +45,13 @@ struct BoundarySpec {
 /// constraint): the halo an MPI slab needs so that every mirror value it reads is local.
 std::int64_t mirror_reach_planes(const Grid& g, const DomainSpec& ds, const BoundarySpec& bs, double delta);
 
+/// The grid's own index (g.first counted off) along f.axis of the outermost node layer on Omega's side of face f (a
+/// layer within 1e-9 of the spacing of the face counts as inside).
+std::int64_t first_inner_layer(const Grid& g, const Face& f);
+/// Mirror::nearest for a node at coordinate xg beyond face f: the index of the node nearest its reflection x_b - d n,
+/// or first_inner_layer(g, f) when that node lies beyond the face too.
+std::int64_t nearest_mirror_layer(const Grid& g, const Face& f, double xg);
+
 /// Fictitious-node maps built outside this class (horizon::geometry: curved boundaries, CSG, images, STL) in the
 /// flat format of Constraints: Gamma node gamma[k] takes offset_k + sum over q in [ptr[k], ptr[k+1]) of
 /// w[q] u[idx[q]] (idx: padded indices of Omega nodes). offset_k is `offsets[k]` when `data` is empty (nothing

@@ -7,6 +7,10 @@
 
 #include "horizon/core/grid.hpp"
 
+namespace horizon {
+class DeckNode;
+}
+
 namespace horizon::engine {
 
 /// A shape subtracted from the Omega box. Coordinates in length units; unused axes ignored.
@@ -48,6 +52,10 @@ std::array<double, 3> node_point(const Grid& g, std::int64_t i, std::int64_t j, 
 bool in_omega(const Grid& g, const DomainSpec& s, const std::array<double, 3>& p);
 /// Does some node of g lie in Omega (in_omega)? Stops at the first one (a full pass only when there is none).
 bool omega_holds_a_node(const Grid& g, const DomainSpec& s);
+/// The deck check of it, shared by the physics readers: when no node lies in Omega, throws InputError at
+/// domain.cutouts if there are cutouts ("the cutouts cover every node of Omega"), else at domain.omega ("the Omega box
+/// holds no node of the grid (REMEDY)"). `root`: the deck's top level.
+void require_omega_nodes(const DeckNode& root, const Grid& g, const DomainSpec& s, const std::string& remedy);
 
 /// Classifies every node. Gamma by the layer rule is found with an FFT convolution of the Omega mask with
 /// the ball |xi| <= delta (O(N log N)).
