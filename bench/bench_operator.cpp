@@ -1,7 +1,13 @@
 // Google Benchmark micro-benchmarks of the FCBM operator pieces: FFT pair, spectral pass, fused steps, direct operator, constraints.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <memory>
+#include <string>
+
+#include "horizon/core/deck.hpp"
+#include "horizon/diffusion/box_lift.hpp"
+#include "horizon/diffusion/ec_system.hpp"
 
 #include "horizon/diffusion/operator.hpp"
 #include "horizon/diffusion/spec.hpp"
@@ -127,6 +133,46 @@ void BM_FftOperatorApply(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * g.nodes());
 }
 
+// The paper's 3D run (examples/diffusion-3d-cube-cutout at n^3) as issue 17's lifted BDF2 runs it: one EC
+// right-hand side evaluation (constraints + operator apply) with `precision: float` transforms and with double
+// ones, timed alternately inside each iteration so that both see the same machine; the state is the lifted v of a
+// smooth field (u = 1/2 + z/2 minus W at t = 0.05).
+void BM_EcApplyFloatVsDouble(benchmark::State& st) {
+  const std::string deck = HORIZON_SOURCE_DIR "/examples/diffusion-3d-cube-cutout/deck.yaml";
+  const std::string n = std::to_string(st.range(0));
+  const horizon::Deck d = horizon::Deck::load(
+      deck, {"discretization.cells=[" + n + "," + n + "," + n + "]", "reference=null", "precision=float",
+             "time.integrator=bdf2", "time.dt=0.05", "time.rtol=5e-3", "time.atol=5e-5", "time.lift=box",
+             "threads=" + std::to_string(st.range(1))});
+  const DiffusionSpec spec = read_spec(d.root());
+  DiffusionSystem sys(spec, horizon::engine::make_serial_decomposition(spec.grid), spec.threads);
+  EcSystem ec(sys);
+  BoxLift lift(spec, sys.domain().omega);
+  ec.set_lift(&lift);
+  std::vector<double> x(ec.size()), f(ec.size());
+  AlignedBuffer u(spec.grid.padded_size());
+  for (std::size_t q = 0; q < x.size(); ++q) {
+    const std::int64_t p = sys.domain().omega[q];
+    x[q] = 0.5 + 0.5 * sys.local().coord(2, p / sys.local().padded_x() / sys.local().cells[1]);
+  }
+  ec.unlift(0.05, x.data());
+  double tf = 0, td = 0;
+  using clock = std::chrono::steady_clock;
+  for (auto _ : st) {
+    const auto t0 = clock::now();
+    ec.rhs(x.data(), 0.05, f.data(), false);
+    const auto t1 = clock::now();
+    ec.rhs(x.data(), 0.05, f.data(), true);
+    const auto t2 = clock::now();
+    tf += std::chrono::duration<double>(t1 - t0).count();
+    td += std::chrono::duration<double>(t2 - t1).count();
+    benchmark::DoNotOptimize(f.data());
+  }
+  st.counters["float_ms"] = 1e3 * tf / double(st.iterations());
+  st.counters["double_ms"] = 1e3 * td / double(st.iterations());
+  st.counters["double_over_float"] = td / tf;
+}
+
 }  // namespace
 
 // Arguments: cells per axis, threads [, float?, rk4?]. Sizes keep `make bench` short.
@@ -137,6 +183,7 @@ BENCHMARK(BM_ConstraintsApply)->Args({128, 1})->Args({128, 2})->Unit(benchmark::
 BENCHMARK(BM_FusedStep)->Args({128, 1, 0, 0})->Args({128, 2, 0, 0})->Args({128, 1, 1, 0})->Args({128, 2, 1, 0})
     ->Args({64, 1, 0, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FftOperatorApply)->Args({64, 1})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EcApplyFloatVsDouble)->Args({128, 1})->Args({128, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DirectApply)->Args({32, 1})->Args({64, 1})->Args({64, 2})->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -45,7 +45,11 @@ class Bdf2Stepper final : public Stepper {
     }
     if (cfg.adaptive) {
       rk_ = std::make_unique<Rkl2Step>(sys_, cfg.rate, cfg.safety);
-      rk_->set_precise_stages(true);  // precision float: the explicit start in double (its estimate sees float noise)
+      // precision: float: the explicit start in double (float noise, relative to the transformed field's norm
+      // |u|, would swamp its third-difference error estimate), except with the lift, whose transforms see a field
+      // of v's size (EcSystem::set_lift; 128^3 cube: 57 steps in float as 56 in double).
+      precise_start_ = !cfg.lift;
+      rk_->set_precise_stages(precise_start_);
       f0_.resize(n);
       f1_.resize(n);
       explicit_ = true;
@@ -126,7 +130,7 @@ class Bdf2Stepper final : public Stepper {
   // Explicit start: xc_ = one RKL2 step from hist_[0] over [t, t + h]; returns its scaled error estimate.
   double take_explicit(double t, double h) {
     const std::vector<double>& x0 = hist_[0];
-    if (!f0_valid_) sys_.rhs(x0.data(), t, f0_.data(), true);
+    if (!f0_valid_) sys_.rhs(x0.data(), t, f0_.data(), precise_start_);
     f0_valid_ = true;
     const int s = rk_->stages(h);
     const double* y = rk_->take(x0.data(), f0_.data(), t, h, s, xc_.data());  // Y_s written into xc_
@@ -238,7 +242,7 @@ class Bdf2Stepper final : public Stepper {
   std::unique_ptr<BoxLift> lift_;  // time.lift: box (the unknowns are v = u - W; sys_ adds W back)
   std::unique_ptr<Rkl2Step> rk_;  // adaptive: explicit start
   std::vector<double> f0_, f1_;   // F(x^n), F(x^{n+1}) of the explicit start
-  bool explicit_ = false, f0_valid_ = false, stale_ = false;
+  bool explicit_ = false, f0_valid_ = false, stale_ = false, precise_start_ = true;
   long long explicit_steps_ = 0;
   double h_next_ = 0, pending_h_ = 0;
   long long accepted_ = 0, rejected_ = 0;

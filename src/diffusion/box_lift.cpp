@@ -241,15 +241,24 @@ BoxLift::BoxLift(const DiffusionSpec& s, const std::vector<std::int64_t>& omega)
     a_.assign(A.data(), A.data() + m_);
   }
 
+  px_ = g.padded_x();
+  ny_ = g.cells[1];
+  for (int b = 0; b < 3; ++b) box_[std::size_t(b)] = {0, 0};
+  for (int b = 0; b < g.dim; ++b)
+    box_[std::size_t(b)] = box_nodes(g, *find_face(s.boundary, b, -1), *find_face(s.boundary, b, +1));
   layer_.resize(omega.size());
-  const std::int64_t px = g.padded_x();
   for (std::size_t qn = 0; qn < omega.size(); ++qn) {
-    const std::int64_t idx = omega[qn];
-    const std::int64_t ijk[3] = {idx % px, (idx / px) % g.cells[1], idx / px / g.cells[1]};
-    const std::int64_t q = ijk[a] - first_;
-    if (q < 0 || q >= n_) throw std::logic_error("BoxLift: an Omega node outside the Omega box");
+    const std::int64_t q = box_layer(omega[qn]);
+    if (q < 0) throw std::logic_error("BoxLift: an Omega node outside the Omega box");
     layer_[qn] = std::uint32_t(q);
   }
+}
+
+std::int64_t BoxLift::box_layer(std::int64_t padded) const {
+  const std::int64_t ijk[3] = {padded % px_, (padded / px_) % ny_, padded / px_ / ny_};
+  for (int b = 0; b < 3; ++b)
+    if (ijk[b] < box_[std::size_t(b)][0] || ijk[b] > box_[std::size_t(b)][1]) return -1;
+  return ijk[axis_] - first_;
 }
 
 void BoxLift::tables(double t, double* w, double* wdot) const {

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <stdexcept>
 
 #include "horizon/diffusion/box_lift.hpp"
 
@@ -16,14 +18,19 @@ EcSystem::EcSystem(DiffusionSystem& sys) : sys_(sys), d_(sys.domain()), threads_
   if (!in_place_) LU_ = AlignedBuffer(n);
   r_ = AlignedBuffer(n);
   g0_ = AlignedBuffer(n);
+  f32_ = sys.float_transforms();
+  if (f32_) Uf_ = AlignedBufferF(n);
 }
 
-void EcSystem::gather(const double* u, double* x) const {
+template <class T>
+void EcSystem::gather_from(const T* u, double* x) const {
   const std::int64_t n = std::int64_t(d_.omega.size());
   const std::int64_t* om = d_.omega.data();
 #pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) x[q] = u[om[q]];
+  for (std::int64_t q = 0; q < n; ++q) x[q] = double(u[om[q]]);
 }
+
+void EcSystem::gather(const double* u, double* x) const { gather_from(u, x); }
 
 void EcSystem::constraints_at(double t) {
   if (t != t_set_) {
@@ -80,10 +87,82 @@ void EcSystem::unlift(double t, double* x) {
   for (std::int64_t q = 0; q < n; ++q) x[q] -= W[layer[q]];
 }
 
+void EcSystem::set_lift(const BoxLift* lift) {
+  lift_ = lift;
+  lg_ = LiftGamma{};
+  if (!lift) return;
+  const engine::Constraints& c = sys_.constraints();
+  const engine::StencilMaps::Flat f = c.flat_maps();
+  const std::vector<std::int64_t>& gm = c.gamma_nodes();
+  lg_.ptr.push_back(0);
+  for (std::size_t k = 0; k < gm.size(); ++k) {
+    const std::int64_t own = lift->box_layer(gm[k]);
+    if (own < 0) continue;  // a Gamma node of the box itself: E(W) = W_B there, D = 0
+    std::map<std::int64_t, double> terms;  // D_g = c_g + sum_q w_q W(layer of q) - W(own layer), by layer
+    terms[own] -= 1.0;
+    for (std::int64_t q = f.ptr[k]; q < f.ptr[k + 1]; ++q) {
+      const std::int64_t r = lift->box_layer(f.idx[std::size_t(q)]);
+      if (r < 0) throw std::logic_error("EcSystem::set_lift: a cutout's Gamma node reads a node outside the box");
+      terms[r] += f.w[std::size_t(q)];
+    }
+    lg_.node.push_back(gm[k]);
+    lg_.slot.push_back(std::int64_t(k));
+    for (const auto& [r, w] : terms)
+      if (w != 0.0) {
+        lg_.layer.push_back(std::uint32_t(r));
+        lg_.coef.push_back(w);
+      }
+    lg_.ptr.push_back(std::int64_t(lg_.layer.size()));
+  }
+}
+
+template <class T>
+void EcSystem::constrain_field(T* U, double t) {
+  if (!lift_) {
+    sys_.constrain(U);
+    return;
+  }
+  sys_.constraints().apply_homogeneous(U);  // E_0: Gamma from the Omega values, no data; Lambda = 0
+  const double* W = lift_tables(t).w;
+  const double* c = sys_.constraints().offsets().data();
+  const std::int64_t n = std::int64_t(lg_.node.size());
+  const std::int64_t *node = lg_.node.data(), *slot = lg_.slot.data(), *ptr = lg_.ptr.data();
+  const std::uint32_t* layer = lg_.layer.data();
+  const double* coef = lg_.coef.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t k = 0; k < n; ++k) {
+    double d = c[slot[k]];
+    for (std::int64_t q = ptr[k]; q < ptr[k + 1]; ++q) d += coef[q] * W[layer[q]];
+    U[node[k]] = T(double(U[node[k]]) + d);
+  }
+}
+
+void EcSystem::apply_float(const double* x, double t, bool homogeneous) {
+  float* U = Uf_.data();
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) U[om[q]] = float(x[q]);
+  if (homogeneous) {
+    sys_.constraints().apply_homogeneous(U);
+  } else {
+    constraints_at(t);
+    constrain_field(U, t);
+  }
+  sys_.apply(U, t);
+  ++applies_;
+}
+
 void EcSystem::apply_field(double t, bool precise) {
   constraints_at(t);
-  sys_.constrain(U_.data());
-  op(U_.data(), lu(), t, precise);
+  if (f32_ && !precise) {
+    constrain_field(Uf_.data(), t);
+    sys_.apply(Uf_.data(), t);
+    ++applies_;
+  } else {
+    constrain_field(U_.data(), t);
+    op(U_.data(), lu(), t, precise);
+  }
   const NodeFunction* src = sys_.source();
   if (src && (src->depends_on_time() ? t != t_r_ : t_r_ == -1e300)) {
     src->evaluate_at(d_.omega, nullptr, t, r_.data());
@@ -94,6 +173,10 @@ void EcSystem::apply_field(double t, bool precise) {
 void EcSystem::rhs_field(const double* U, double t, double* f, bool precise) {
   op(U, lu(), t, precise);
   gather(lu(), f);
+  add_source(t, f);
+}
+
+void EcSystem::add_source(double t, double* f) {
   if (const NodeFunction* src = sys_.source()) {
     if (src->depends_on_time() ? t != t_r_ : t_r_ == -1e300) {
       src->evaluate_at(d_.omega, nullptr, t, r_.data());
@@ -108,22 +191,32 @@ void EcSystem::rhs_field(const double* U, double t, double* f, bool precise) {
 }
 
 void EcSystem::rhs(const double* x, double t, double* f, bool precise) {
-  expand(x, t, U_.data());
-  rhs_field(U_.data(), t, f, precise);
-  if (lift_) {
-    const double* D = lift_tables(t).wdot;
-    const std::uint32_t* layer = lift_->layer_of_omega().data();
-    const std::int64_t n = std::int64_t(d_.omega.size());
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) f[q] -= D[layer[q]];
+  if (f32_ && !precise) {
+    apply_float(x, t, false);
+    gather_from(Uf_.data(), f);
+    add_source(t, f);
+    return;
   }
+  if (!lift_) {
+    expand(x, t, U_.data());
+    rhs_field(U_.data(), t, f, precise);
+    return;
+  }
+  double* U = U_.data();  // F_v(x, t) = [L (E_0 x + D(t))]_Omega (+ r): see set_lift
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) U[om[q]] = x[q];
+  constraints_at(t);
+  constrain_field(U, t);
+  rhs_field(U, t, f, precise);
 }
 
 void EcSystem::forcing(double t, double* f) {
   const NodeFunction* src = sys_.source();
-  if (lift_) {  // F_v(0, t) = F(W(t), t) - W'(t): one apply per call (W depends on t)
+  if (lift_) {  // F_v(0, t) = F(W(t), t) - W'(t) = [L D(t)]_Omega (+ r): one apply per call (D depends on t)
     std::fill(f, f + d_.omega.size(), 0.0);
-    rhs(f, t, f, true);  // expand reads x = f before rhs_field writes it
+    rhs(f, t, f, false);  // D is about |v| in size, so float transforms do here too; x = f is read before f is written
     return;
   }
   const bool constant = !sys_.constraints().depends_on_time() && (!src || !src->depends_on_time());
@@ -142,6 +235,11 @@ void EcSystem::forcing(double t, double* f) {
 }
 
 void EcSystem::jacobian(const double* x, double* y) {
+  if (f32_) {  // float field: E_0 directly (the linear part of the maps)
+    apply_float(x, t_set_, true);
+    gather_from(Uf_.data(), y);
+    return;
+  }
   // Homogeneous extension: E(x, t_set) - E(0, t_set) on Gamma (the data c(t) cancels exactly in exact arithmetic).
   if (!g0_ready_ || t_g0_ != t_set_) {
     if (t_set_ == -1e300) constraints_at(0.0);

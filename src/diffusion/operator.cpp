@@ -129,12 +129,11 @@ class FftOperator final : public Operator {
 // Linear operator (eq. 30) with float transforms: u rounded row by row into a float buffer, fftwf r2c, the float
 // multiplier nu (dV mu_hat - beta)/N, c2r, and the result widened into Lu (double, padding zeroed). Passes: one
 // narrowing, one spectral (8-byte complex), one widening: half the bytes of the double pair. Serial only.
-class FloatFftOperator final : public Operator {
+class FloatFftOperator final : public FloatFieldOperator {
  public:
   FloatFftOperator(const Grid& g, const Kernel& k, double nu, int threads, Planner planner)
       : g_(g), threads_(resolve_threads(threads)), beta_(discrete_beta(g, k)) {
     conv_ = make_serial_convolution<float>(g, threads, planner, true);  // plans first (in place on buf_ later)
-    buf_ = AlignedBufferF(g.padded_size());
     const std::vector<double> sym = kernel_symbol(g, k);  // dV mu_hat_k, computed in double
     const double inv_n = 1.0 / double(g.nodes());
     mult_.resize(sym.size());
@@ -145,6 +144,7 @@ class FloatFftOperator final : public Operator {
   const Grid& grid() const override { return g_; }
 
   void apply(const double* u, double* Lu, double) override {
+    if (buf_.size() == 0) buf_ = AlignedBufferF(g_.padded_size());  // callers with a float field never need it
     float* b = buf_.data();
     for_rows(g_, threads_, [&](std::int64_t lo, std::int64_t hi) {
       for (std::int64_t n = lo; n < hi; ++n) b[n] = float(u[n]);
@@ -156,6 +156,7 @@ class FloatFftOperator final : public Operator {
       for (std::int64_t n = hi; n < hi + pad; ++n) Lu[n] = 0.0;
     });
   }
+  void apply_in_place(float* U) override { conv_->convolve(U, U, mult_.data()); }
 
  private:
   Grid g_;
@@ -323,8 +324,8 @@ std::unique_ptr<Operator> make_fft_operator(const Grid& g, const Kernel& k, doub
                                        threads);
 }
 
-std::unique_ptr<Operator> make_float_fft_operator(const Grid& g, const Kernel& k, double nu, int threads,
-                                                  Planner planner) {
+std::unique_ptr<FloatFieldOperator> make_float_fft_operator(const Grid& g, const Kernel& k, double nu, int threads,
+                                                            Planner planner) {
   return std::make_unique<FloatFftOperator>(g, k, nu, threads, planner);
 }
 

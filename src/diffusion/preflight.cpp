@@ -72,7 +72,8 @@ int add_stepper_buffers(const MemoryModel& m, preflight::MemoryEstimate& loop, d
   int plans = 0;
   auto fft_operator = [&](preflight::MemoryEstimate& e) {
     if (m.f32) {  // the float operator of the EC system: float transform buffer and multiplier
-      e.add("FFT operator, float (transform buffer, kernel spectrum)", 4 * P + 4 * S);
+      // The transform buffer is the EC system's float field (EcSystem::field_f()).
+      e.add("FFT operator, float (float field transformed in place, kernel spectrum)", 4 * P + 4 * S);
       ctor_extra = std::max(ctor_extra, symbol);
       ++plans;
       return;
@@ -116,7 +117,7 @@ int add_stepper_buffers(const MemoryModel& m, preflight::MemoryEstimate& loop, d
   } else {
     if (m.direct) direct_operator(loop);
     else fft_operator(loop);
-    if (m.f32 && m.adaptive) {  // float bdf2: the explicit start and the forcing in double
+    if (m.f32 && m.adaptive && !m.lift) {  // float bdf2: the explicit start and the forcing in double (lifted: float)
       loop.add("FFT operator, double (explicit start, forcing)", pad + spec);
       ++plans;
     }
@@ -144,7 +145,13 @@ int add_stepper_buffers(const MemoryModel& m, preflight::MemoryEstimate& loop, d
     const double vectors = expo ? 5.0 + m.rational_degree  // x, F(0), result, the complex rhs; per pole its solution
                                 : m.adaptive ? row.omega_vectors_adaptive : row.omega_vectors;
     loop.add(fmt::format("{} vectors ({} x |Omega|)", m.integrator, vectors), vectors * 8 * O);
-    if (m.lift) loop.add("time.lift: box (the layer of each Omega node)", 4 * O);
+    // The layer of each Omega node, and the D terms of the cutouts' Gamma nodes (EcSystem::set_lift: 24 B per node,
+    // 12 B per term), counted as 6 B per Gamma node of the box (the 128^3 cube: 53,382 nodes and 108,056 terms,
+    // 2.6 MB, against 492,660 Gamma nodes); the flat copy of the maps they are read from lives during the build.
+    if (m.lift) {
+      loop.add("time.lift: box (the layer of each Omega node, the cutouts' D terms)", 4 * O + 6 * G);
+      ctor_extra = std::max(ctor_extra, 40 * G);
+    }
     // GMRES keeps, for the whole run, the basis vectors it has used (restart + 1 at most) and its work vectors. With
     // the periodic FFT preconditioner a time step's solve takes a few iterations, counted as min(restart, 10) + 3; the
     // steady solve from a flat start takes more: min(restart, 30) + 3 (docs/reliability.md).

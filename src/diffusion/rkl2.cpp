@@ -60,87 +60,84 @@ struct StageCoefficients {
   double mu, nu, c0, mtd, gtd;
 };
 
-// time.lift: the unknowns are v = u - W: the field takes v + W(t_next) (W on the node's layer), and F(v) is F(u) -
-// W'(t_prev) (EcSystem::lift_tables).
-struct LiftView {
-  const std::uint32_t* layer = nullptr;
-  const double* w_next = nullptr;
-  const double* wdot_prev = nullptr;
-};
-
 // One RKL2 stage over Omega: Y_j = mu Y_{j-1} + nu Y_{j-2} + c0 Y_0 + mt h F(Y_{j-1}) + gt h F(Y_0), written to yj
-// and to the field U; F(Y_{j-1}) = LU (+ r) on the padded layout. InPlace: Y_{j-2} is yj itself (read first).
-template <bool InPlace, bool Source, bool Lifted>
-void stage_pass(std::int64_t N, int th, const std::int64_t* om, double* U, const double* LU, const double* r,
+// and to the field U (T: double, or float for EcSystem::field_f()); F(Y_{j-1}) = LU (+ r) on the padded layout.
+// InPlace: Y_{j-2} is yj itself (read first).
+template <bool InPlace, bool Source, class T>
+void stage_pass(std::int64_t N, int th, const std::int64_t* om, T* U, const T* LU, const double* r,
                 const double* ym1, const double* ym2, double* yj, const double* y0, const double* f0,
-                const StageCoefficients& k, const LiftView& lf) {
+                const StageCoefficients& k) {
   const double mu = k.mu, nv = k.nu, c0 = k.c0, mtd = k.mtd, gtd = k.gtd;
 #pragma omp parallel for num_threads(th) schedule(static)
   for (std::int64_t i = 0; i < N; ++i) {
     const std::int64_t p = om[i];
     const double y2 = InPlace ? yj[i] : ym2[i];
-    double F = Source ? LU[p] + r[p] : LU[p];
-    if constexpr (Lifted) F -= lf.wdot_prev[lf.layer[i]];
+    const double F = Source ? double(LU[p]) + r[p] : double(LU[p]);
     const double v = mu * ym1[i] + nv * y2 + c0 * y0[i] + mtd * F + gtd * f0[i];
     yj[i] = v;
-    if constexpr (Lifted) U[p] = v + lf.w_next[lf.layer[i]];
-    else U[p] = v;
+    U[p] = T(v);
   }
 }
 
-// stage_pass with its compile-time flags chosen at run time.
-template <bool InPlace>
-void stage_pass_for(bool source, bool lifted, std::int64_t N, int th, const std::int64_t* om, double* U,
-                    const double* LU, const double* r, const double* ym1, const double* ym2, double* yj,
-                    const double* y0, const double* f0, const StageCoefficients& k, const LiftView& lf) {
-  if (source && lifted) stage_pass<InPlace, true, true>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k, lf);
-  else if (source) stage_pass<InPlace, true, false>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k, lf);
-  else if (lifted) stage_pass<InPlace, false, true>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k, lf);
-  else stage_pass<InPlace, false, false>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k, lf);
+// stage_pass with its compile-time flag chosen at run time.
+template <bool InPlace, class T>
+void stage_pass_for(bool source, std::int64_t N, int th, const std::int64_t* om, T* U, const T* LU,
+                    const double* r, const double* ym1, const double* ym2, double* yj, const double* y0,
+                    const double* f0, const StageCoefficients& k) {
+  if (source) stage_pass<InPlace, true>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k);
+  else stage_pass<InPlace, false>(N, th, om, U, LU, r, ym1, ym2, yj, y0, f0, k);
 }
 
 }  // namespace
 
+template <>
+const double* Rkl2Step::applied<double>() const {
+  return sys_.applied();
+}
+template <>
+const float* Rkl2Step::applied<float>() const {
+  return sys_.applied_f();
+}
+
+bool Rkl2Step::float_field() const { return sys_.single() && !precise_stages_; }
+
 const double* Rkl2Step::take(const double* y0, const double* f0, double t, double h, int s, double* out) {
+  return float_field() ? take_on(sys_.field_f(), y0, f0, t, h, s, out) : take_on(sys_.field(), y0, f0, t, h, s, out);
+}
+
+template <class T>
+const double* Rkl2Step::take_on(T* U, const double* y0, const double* f0, double t, double h, int s, double* out) {
   const Coefficients& C = coefficients(s);
   const std::int64_t N = std::int64_t(sys_.size());
   const int th = sys_.threads();
   const std::int64_t* om = sys_.domain().omega.data();
-  double* U = sys_.field();
   // Y1 = Y0 + mu~_1 h F(Y0) into b; then Y_j overwrites Y_{j-2} (read first at the same index), so two buffers
   // rotate: m1 = Y_{j-1}, m2 = Y_{j-2} (null while Y_{j-2} is the caller's y0, when Y_2 goes to a).
   double* m1 = b_.data();
   double* m2 = nullptr;
   // Stage j's time (Y_j is evaluated there); the last one is t + h exactly (rhs_of_last).
   auto stage_time = [&](int j) { return j == s ? t + h : t + C.ct[std::size_t(j)] * h; };
-  const bool lifted = sys_.lift() != nullptr;
-  LiftView lf;
-  if (lifted) lf.layer = sys_.lift()->layer_of_omega().data();
+  // With a lift (time.lift: box) the unknowns are v and the field takes v too (EcSystem::set_lift).
   {
     const double m1h = C.mt[1] * h;
-    const double* W = lifted ? sys_.lift_tables(stage_time(1)).w : nullptr;
 #pragma omp parallel for num_threads(th) schedule(static)
     for (std::int64_t i = 0; i < N; ++i) {
       const double v = y0[i] + m1h * f0[i];
       m1[i] = v;
-      U[om[i]] = W ? v + W[lf.layer[i]] : v;
+      U[om[i]] = T(v);
     }
   }
   for (int j = 2; j <= s; ++j) {
     const double tp = stage_time(j - 1);
     sys_.apply_field(tp, precise_stages_);  // F(Y_{j-1}) at its stage time
-    const double* LU = sys_.applied();
+    const T* LU = applied<T>();
     const double* r = sys_.source();
-    if (lifted) {
-      lf.wdot_prev = sys_.lift_tables(tp).wdot;
-      lf.w_next = sys_.lift_tables(stage_time(j)).w;
-    }
     const double mu = C.mu[std::size_t(j)], nv = C.nu[std::size_t(j)], c0 = 1.0 - mu - nv;
     const double mtd = C.mt[std::size_t(j)] * h, gtd = C.gt[std::size_t(j)] * h;
     double* yj = j == s && out ? out : m2 ? m2 : a_.data();
     const StageCoefficients k{mu, nv, c0, mtd, gtd};
-    if (m2 && yj == m2) stage_pass_for<true>(r, lifted, N, th, om, U, LU, r, m1, nullptr, yj, y0, f0, k, lf);
-    else stage_pass_for<false>(r, lifted, N, th, om, U, LU, r, m1, m2 ? m2 : y0, yj, y0, f0, k, lf);
+    if (m2 && yj == m2) stage_pass_for<true>(r, N, th, om, U, LU, r, m1, nullptr, yj, y0, f0, k);
+    else stage_pass_for<false>(r, N, th, om, U, LU, r, m1, m2 ? m2 : y0, yj, y0, f0, k);
     m2 = m1;
     m1 = yj;
   }
@@ -148,15 +145,18 @@ const double* Rkl2Step::take(const double* y0, const double* f0, double t, doubl
 }
 
 void Rkl2Step::rhs_of_last(double t, double* f) {
-  sys_.apply_field(t, true);
-  const double* LU = sys_.applied();
+  sys_.apply_field(t, precise_stages_);
+  if (float_field()) last_rhs(sys_.applied_f(), f);
+  else last_rhs(sys_.applied(), f);
+}
+
+template <class T>
+void Rkl2Step::last_rhs(const T* LU, double* f) const {
   const double* r = sys_.source();
   const std::int64_t N = std::int64_t(sys_.size());
   const std::int64_t* om = sys_.domain().omega.data();
-  const double* D = sys_.lift() ? sys_.lift_tables(t).wdot : nullptr;
-  const std::uint32_t* layer = D ? sys_.lift()->layer_of_omega().data() : nullptr;
 #pragma omp parallel for num_threads(sys_.threads()) schedule(static)
-  for (std::int64_t i = 0; i < N; ++i) f[i] = LU[om[i]] + (r ? r[om[i]] : 0.0) - (D ? D[layer[i]] : 0.0);
+  for (std::int64_t i = 0; i < N; ++i) f[i] = double(LU[om[i]]) + (r ? r[om[i]] : 0.0);
 }
 
 double rkl2_error_constant(int s) {

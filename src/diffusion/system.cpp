@@ -96,6 +96,13 @@ void DiffusionSystem::apply_with(Operator& o, const double* U, double* LU, doubl
 
 void DiffusionSystem::apply(const double* U, double* LU, double t) { apply_with(op(), U, LU, t); }
 
+void DiffusionSystem::apply(float* U, double) {
+  auto* f = float_transforms() ? dynamic_cast<FloatFieldOperator*>(&op()) : nullptr;
+  if (!f) throw RuntimeError("a float field needs precision: float on the serial linear FFT operator");
+  f->apply_in_place(U + offset());
+  ++applies_;
+}
+
 Operator& DiffusionSystem::double_op() {
   Operator& o = op();
   if (!float_transforms()) return o;

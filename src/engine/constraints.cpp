@@ -393,4 +393,9 @@ void Constraints::apply_homogeneous(double* u) const {
   for (std::int64_t n : gap_) u[n] = 0.0;
 }
 
+void Constraints::apply_homogeneous(float* u) const {
+  maps_.apply<float>(nullptr, u, nullptr, threads_);
+  for (std::int64_t n : gap_) u[n] = 0.0f;
+}
+
 }  // namespace horizon::engine

@@ -155,6 +155,105 @@ TEST(BoxLift, LiftedBdf2AgreesWithPlainBdf2AroundACutout) {
   EXPECT_LT(int(lifted["steps"]), int(plain["steps"]));
 }
 
+// The 3D cube of Section 5.3 at 32^3 (u = 0 / 1 on z-/z+, zero flux elsewhere and on the penny's faces), as a lifted
+// EcSystem and a plain one on the same system: `precision` float or double.
+struct PennyCube {
+  std::string text;
+  Deck deck;
+  DiffusionSpec spec;
+  DiffusionSystem sys;
+  EcSystem lifted, plain;
+  BoxLift lift;
+  explicit PennyCube(const std::string& precision)
+      : text(penny_text(precision)), deck(Deck::from_string(text)), spec(read_spec(deck.root())),
+        sys(spec, make_decomposition(spec), 1), lifted(sys), plain(sys), lift(spec, sys.domain().omega) {
+    lifted.set_lift(&lift);
+  }
+  static std::string penny_text(const std::string& precision) {
+    std::string t = box_deck(3, 32, {kN, kN, kN, kN, dirichlet(0), dirichlet(1)}, "0", "precision: " + precision + "\n");
+    const std::string cut =
+        "domain:\n  omega: {lo: [-1, -1, -1], hi: [1, 1, 1]}\n  cutouts: [{shape: cylinder, center: [0, 0, 0], "
+        "radius: 0.7, half_length: 0.1, axis: z, boundary: {top: {type: neumann, value: 0}, bottom: {type: neumann, "
+        "value: 0}}}]\n";
+    return t.substr(0, t.find("domain:")) + cut + t.substr(t.find("precision:"));
+  }
+  // v on Omega: amp sin(3x) cos(2y) (1 + z) plus a bump at the penny's rim.
+  std::vector<double> smooth(double amp) const {
+    const Grid& g = sys.local();
+    std::vector<double> v(sys.domain().omega.size());
+    for (std::size_t q = 0; q < v.size(); ++q) {
+      const std::int64_t idx = sys.domain().omega[q], px = g.padded_x();
+      const auto p = engine::node_point(g, idx % px, (idx / px) % g.cells[1], idx / px / g.cells[1]);
+      v[q] = amp * (std::sin(3 * p[0]) * std::cos(2 * p[1]) * (1 + p[2]) +
+                    std::exp(-20 * ((std::hypot(p[0], p[1]) - 0.7) * (std::hypot(p[0], p[1]) - 0.7) + p[2] * p[2])));
+    }
+    return v;
+  }
+};
+
+// With the lift the transform sees E_0(v) + D(t) (D on the penny's Gamma nodes only) instead of E(v + W): the same
+// F(v + W(t), t) - W'(t) to round-off, where the box's own Gamma nodes take W from the same maps and L W_B = W'.
+TEST(BoxLift, TheLiftedRightSideIsThePlainOneMinusWdotAroundACutout) {
+  PennyCube c("double");
+  const auto& layer = c.lift.layer_of_omega();
+  const std::size_t n = c.sys.domain().omega.size();
+  std::vector<double> w(std::size_t(c.lift.nodes())), wd(w.size()), u(n), fl(n), fp(n);
+  for (double t : {0.0, 2e-3, 0.05, 0.3}) {
+    const std::vector<double> v = c.smooth(0.05);
+    c.lift.tables(t, w.data(), wd.data());
+    double umax = 0, dmax = 0, err = 0, fmax = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+      u[q] = v[q] + w[layer[q]];
+      umax = std::max(umax, std::abs(u[q]));
+      dmax = std::max(dmax, std::abs(wd[layer[q]]));
+    }
+    c.lifted.rhs(v.data(), t, fl.data(), true);
+    c.plain.rhs(u.data(), t, fp.data(), true);
+    for (std::size_t q = 0; q < n; ++q) {
+      err = std::max(err, std::abs(fl[q] - (fp[q] - wd[layer[q]])));
+      fmax = std::max(fmax, std::abs(fl[q]));
+    }
+    const double scale = c.spec.nu * c.sys.beta() * umax + dmax;
+    EXPECT_LT(err, 1e-13 * scale) << "t = " << t << ": |F_v - (F(v + W) - W')| = " << err << " against " << scale;
+    EXPECT_GT(fmax, 1e-3 * scale) << "a right side that vanishes tests nothing";
+    // forcing(t) is F_v(0, t) = [L D(t)]_Omega.
+    std::vector<double> zero(n, 0.0), g(n), g0(n);
+    c.lifted.forcing(t, g.data());
+    c.lifted.rhs(zero.data(), t, g0.data(), true);
+    double gerr = 0;
+    for (std::size_t q = 0; q < n; ++q) gerr = std::max(gerr, std::abs(g[q] - g0[q]));
+    EXPECT_LT(gerr, 1e-13 * scale) << "t = " << t << ": forcing against F_v(0)";
+  }
+}
+
+// Float transforms round relative to the transformed field's norm: with the lift that field is v-sized, so the float
+// right side of a small v is much closer to the double one than the unlifted float evaluation of u = v + W.
+TEST(BoxLift, FloatRoundOffScalesWithVNotU) {
+  PennyCube c("float");
+  ASSERT_TRUE(c.lifted.single());
+  const auto& layer = c.lift.layer_of_omega();
+  const std::size_t n = c.sys.domain().omega.size();
+  std::vector<double> w(std::size_t(c.lift.nodes())), u(n), ff(n), fd(n);
+  const double t = 0.05;
+  const std::vector<double> v = c.smooth(1e-3);
+  c.lift.tables(t, w.data(), nullptr);
+  for (std::size_t q = 0; q < n; ++q) u[q] = v[q] + w[layer[q]];
+  auto diff = [&] {
+    double e = 0;
+    for (std::size_t q = 0; q < n; ++q) e = std::max(e, std::abs(ff[q] - fd[q]));
+    return e;
+  };
+  c.lifted.rhs(v.data(), t, ff.data(), false);
+  c.lifted.rhs(v.data(), t, fd.data(), true);
+  const double e_lifted = diff();
+  c.plain.rhs(u.data(), t, ff.data(), false);
+  c.plain.rhs(u.data(), t, fd.data(), true);
+  const double e_plain = diff();
+  EXPECT_GT(e_lifted, 0.0) << "float transforms that round nothing test nothing";
+  EXPECT_LT(e_lifted, 0.1 * e_plain) << "lifted float error " << e_lifted << ", plain " << e_plain;
+  std::printf("float - double right side, max over Omega: lifted %.3e, plain %.3e\n", e_lifted, e_plain);
+}
+
 void expect_refused(const std::string& text, const std::string& needle) {
   SCOPED_TRACE(needle);
   testing::expect_input_error([&] { read_spec(Deck::from_string(text).root()); }, {"time.lift", needle});

@@ -3,6 +3,7 @@
 #pragma once
 #include "horizon/diffusion/common.hpp"
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -38,6 +39,10 @@ class BoxLift {
   const std::vector<std::uint32_t>& layer_of_omega() const { return layer_; }
   /// w[r] <- W(t), wdot[r] <- W'(t) on the layers r = 0..nodes()-1 (either may be null), t >= 0.
   void tables(double t, double* w, double* wdot) const;
+  /// The layer along axis() of the node at padded index `padded` of s.grid when the node lies in B (within the
+  /// outermost node layers of every axis: an Omega node, or a Gamma or gap node of a cutout), else -1 (beyond a face
+  /// of the box: a Gamma node of the box's own, whose value E gives W as for the box alone).
+  std::int64_t box_layer(std::int64_t padded) const;
 
  private:
   int axis_ = 0;
@@ -46,6 +51,8 @@ class BoxLift {
   double c_ = 0, eb0_ = 0, et0_ = 0;
   std::vector<double> phi_, lambda_, o0_, a_, ell_;  // phi_: m_ x n_ (mode k at node r: phi_[k n_ + r])
   std::vector<std::uint32_t> layer_;
+  std::int64_t px_ = 1, ny_ = 1;                             // padded x extent, nodes along y (padded index decoding)
+  std::array<std::array<std::int64_t, 2>, 3> box_{};         // first and last node of B per axis
 };
 
 }  // namespace horizon::diffusion

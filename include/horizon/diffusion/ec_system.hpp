@@ -53,19 +53,32 @@ class EcSystem {
   /// (source() is null without a source). Same result and cost as rhs() without its gather/scatter passes.
   /// With the serial linear FFT operator applied() is field() (transformed in place): after apply_field the field
   /// holds L U, so every Omega value must be written again before the next apply_field.
+  /// With single() the evaluations that are not precise use a float field instead: write into field_f(), read
+  /// applied_f() (the constraints computed in double and stored rounded, the float transforms in place: no rounding
+  /// and widening passes over the padded array); precise ones keep field() and applied().
   double* field() { return U_.data(); }
   void apply_field(double t, bool precise = false);
   const double* applied() const { return in_place_ ? U_.data() : LU_.data(); }
+  bool single() const { return f32_; }
+  float* field_f() { return Uf_.data(); }
+  const float* applied_f() const { return Uf_.data(); }
   const double* source() const { return sys_.source() ? r_.data() : nullptr; }
-  /// f <- F(0, t) (boundary data and source only; double transforms). When neither the boundary data nor the
-  /// source depend on t the first result is cached and later calls copy it (no operator apply).
+  /// f <- F(0, t) (boundary data and source only; double transforms, float ones with a lift: see set_lift). When
+  /// neither the boundary data nor the source depend on t the first result is cached and later calls copy it (no
+  /// operator apply).
   void forcing(double t, double* f);
   /// With a lift W (time.lift: box) the unknowns are x = v = u - W and the system is v' = F(v + W(t), t) - W'(t):
-  /// expand and rhs add W(t) to the Omega values and subtract W'(t) from F, forcing(t) is F(W(t), t) - W'(t) (one
-  /// apply per call), jacobian and gather (u as it is) are unchanged. apply_field leaves it to the caller: write
-  /// v + W(t) into field(), read F(v) as applied() + source() - W'(t), with W on the node's layer
-  /// (lift()->layer_of_omega(), lift_tables(t)) fused into the caller's own pass.
-  void set_lift(const BoxLift* lift) { lift_ = lift; }
+  /// expand (u itself, for outputs) adds W(t) to the Omega values, gather (u as it is) and jacobian are unchanged,
+  /// rhs is F_v(x, t) = F(x + W(t), t) - W'(t) and forcing(t) is F_v(0, t). These never transform u itself: with
+  /// E(u) = E_0(v) + E(W) (the maps are affine) and E(W) = W_B + D, W_B the box's own extension of W (nonzero on B
+  /// and the box's Gamma, whose nearest-mirror images of W are exactly E's) and D nonzero on the cutouts' Gamma nodes
+  /// only (D_g = c_g(t) + sum_q w_q W(layer of q) - W(layer of g)), F(u) = [L (E_0 v + D)]_Omega + L W_B and L W_B =
+  /// W' on Omega (BoxLift's exactness). So the transform sees E_0 v + D, a field about |v| in size instead of |u|:
+  /// the round-off of `precision: float` transforms, relative to the transformed field's norm, shrinks with it.
+  /// apply_field follows the same contract: the caller writes v (not u) into field(), and applied() + source() is
+  /// F_v; the per-node cost of W and W' is gone from the caller's passes (O(|D|) in apply_field instead).
+  /// Builds the D terms from the constraint maps (O(|Gamma|) once); lift outlives the system's use of it.
+  void set_lift(const BoxLift* lift);
   const BoxLift* lift() const { return lift_; }
   /// W(t) and W'(t) per layer of the lift's axis; the pointers of the last two times asked stay valid together.
   struct LiftTables {
@@ -86,12 +99,22 @@ class EcSystem {
 
  private:
   void constraints_at(double t);
+  // Gamma and Lambda of U for the constraints at the last constraints_at(t): E(x), or with a lift E_0(x) + D(t).
+  template <class T>
+  void constrain_field(T* U, double t);
+  // Uf_ <- E(x) (lifted: E_0(x) + D(t); homogeneous: E_0(x)), transformed in place (single(), not precise).
+  void apply_float(const double* x, double t, bool homogeneous);
+  void add_source(double t, double* f);  // f += r(t) on Omega (no-op without a source)
+  template <class T>
+  void gather_from(const T* u, double* x) const;
   void op(const double* U, double* LU, double t, bool precise = false);
   double* lu() { return in_place_ ? U_.data() : LU_.data(); }
   DiffusionSystem& sys_;
   const Domain& d_;
   int threads_;
   AlignedBuffer U_, LU_, r_, g0_;
+  bool f32_ = false;   // single(): float field for the evaluations that are not precise
+  AlignedBufferF Uf_;
   // Serial linear FFT operator: it transforms U in place (L U overwrites U: no copy into a second array, no LU_);
   // every entry of U is rewritten before its next use (Omega by the caller, Gamma and Lambda by the constraints).
   bool in_place_ = false;
@@ -107,6 +130,11 @@ class EcSystem {
   const BoxLift* lift_ = nullptr;
   std::array<Cached, 2> lift_cache_;
   int lift_next_ = 0;
+  struct LiftGamma {  // the nodes of D: U[node[k]] += offsets()[slot[k]] + sum over [ptr[k], ptr[k+1]) of coef W[layer]
+    std::vector<std::int64_t> node, slot, ptr;
+    std::vector<std::uint32_t> layer;
+    std::vector<double> coef;
+  } lg_;
 };
 
 /// Omega vectors as padded fields extended by 0, the input of the periodic preconditioners' transforms, and back.

@@ -40,8 +40,14 @@ std::unique_ptr<Operator> make_fft_operator(const Grid& g, const Kernel& k, doub
 /// The linear operator of eq. 30 with float transforms (deck `precision: float`, serial): u (double) rounded to float,
 /// fftwf r2c, the float multiplier nu (dV mu_hat_k - beta^N)/N (computed in double, then rounded), c2r, widened back
 /// to double in Lu. Relative error of Lu about 1e-7 of max|nu beta u|; about half the bytes of the double apply.
-std::unique_ptr<Operator> make_float_fft_operator(const Grid& g, const Kernel& k, double nu, int threads,
-                                                  Planner planner = Planner::measure);
+/// apply_in_place works on a float field instead: U <- nu L U on the padded float array, one fftwf r2c and c2r in
+/// place, no rounding or widening pass (the r2c padding columns are left undefined).
+class FloatFieldOperator : public Operator {
+ public:
+  virtual void apply_in_place(float* U) = 0;
+};
+std::unique_ptr<FloatFieldOperator> make_float_fft_operator(const Grid& g, const Kernel& k, double nu, int threads,
+                                                            Planner planner = Planner::measure);
 
 /// The same operator on a convolution backend (serial FFTW or FFTW-MPI slabs): `local` is the grid of the arrays apply()
 /// sees (this process's part), `symbol` = dV Re DFT(mu^N) in the backend's multiplier order (Convolution::transform_real

@@ -29,16 +29,16 @@ double rkl2_error_constant(int s);
 class Rkl2Step {
  public:
   Rkl2Step(EcSystem& sys, double rate, double safety);
-  /// Stages with double transforms also with `precision: float` (EcSystem::apply_field(t, true)).
+  /// Stages with double transforms also with `precision: float` (EcSystem::apply_field(t, true)); otherwise,
+  /// with EcSystem::single(), the stages write the system's float field.
   void set_precise_stages(bool on) { precise_stages_ = on; }
   /// Smallest stable stage count for a step h.
   int stages(double h) const { return rkl2_stages(rate_, h, safety_); }
   /// Y_s of one step of size h with s stages from y0 at time t, f0 = F(y0, t); the pointer (an internal buffer, or
   /// `out` when given: an |Omega| vector other than y0 and f0) stays valid until the next call. Y_s is also left in
-  /// the system's field.
+  /// the system's field (field_f() when the stages are float).
   const double* take(const double* y0, const double* f0, double t, double h, int s, double* out = nullptr);
-  /// f <- F(Y_s, t) for the Y_s of the last take (one apply, no scatter; double transforms, as it feeds the error
-  /// estimate).
+  /// f <- F(Y_s, t) for the Y_s of the last take (one apply, no scatter; the stages' precision).
   void rhs_of_last(double t, double* f);
   /// Local error estimate of the s-stage step y0 -> y (f0 = F(y0), f1 = F(y)), as max_i |est_i| / (atol + rtol
   /// max(|y0_i|, |y_i|)): est = C_s [12 (y0 - y) + 6 h (f0 + f1)], the bracket = h^3 u_ttt + O(h^4) (the
@@ -54,6 +54,13 @@ class Rkl2Step {
     std::vector<double> mu, nu, mt, gt, ct;
   };
   const Coefficients& coefficients(int s);
+  bool float_field() const;  // the stages write EcSystem::field_f() (single(), not precise)
+  template <class T>
+  const double* take_on(T* U, const double* y0, const double* f0, double t, double h, int s, double* out);
+  template <class T>
+  const T* applied() const;
+  template <class T>
+  void last_rhs(const T* LU, double* f) const;
   EcSystem& sys_;
   double rate_, safety_;
   bool precise_stages_ = false;

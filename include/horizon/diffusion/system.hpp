@@ -54,6 +54,8 @@ class DiffusionSystem {
   void constrain(float* u);
   /// nu L U on local fields (eq. 30 / 34; the operator acts on the owned planes, LU's other entries untouched).
   void apply(const double* U, double* LU, double t);
+  /// nu L U in place on a float field (float_transforms() only: the EC system's float field; padding undefined).
+  void apply(float* U, double t);
   /// The same with double transforms whatever the precision (`precision: float`: the evaluations that feed error
   /// estimates and the cached forcing of the EC system).
   void apply_double(const double* U, double* LU, double t);

@@ -99,6 +99,8 @@ class Constraints {
   /// The linear part only (offsets taken as 0, Lambda = 0): the maps of a homogeneous problem (mechanics'
   /// search directions).
   void apply_homogeneous(double* u) const;
+  /// The same on a float field (values computed in double, stored rounded).
+  void apply_homogeneous(float* u) const;
   std::size_t gamma_size() const { return maps_.gamma().size(); }
   /// Largest number of Omega nodes one Gamma value depends on.
   std::size_t max_terms() const { return maps_.max_terms(); }
