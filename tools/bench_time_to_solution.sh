@@ -9,9 +9,11 @@
 #        an exact-in-time reference by the exponential integrator: a "vs exact" column and the reference's own error),
 #        REPEAT=n (the per-thread rows n times, interleaved, each row keeping its fastest run: on a VM whose speed
 #        drifts between runs the minimum is the run least disturbed)
-# Rows: adaptive BDF2 (rtol 5e-4, atol 5e-6: its best setting) and BDF2 with time.lift: box (rtol 5e-3, atol 5e-5:
-# its best setting), double and float, and adaptive RKL2 (rtol 1e-3) per thread count; BDF2 at rtol 2e-4, 1e-3, 2e-3
-# and lifted BDF2 at 2e-3, 1e-2 (double, float) with the last thread count for the curves.
+# Rows: adaptive BDF2 (rtol 5e-4, atol 5e-6: its best setting), BDF2 with time.lift: box on the 0.05 landing grid
+# (rtol 5e-3, atol 5e-5) and lifted with output.times at the five check times and steps up to 0.5 (bdf2-lift-times:
+# rtol 1.2e-2, atol 1.2e-4, the best setting), double and float, and adaptive RKL2 (rtol 1e-3) per thread count; BDF2 at
+# rtol 2e-4, 1e-3, 2e-3 and lifted BDF2 with output.times at 4e-3, 2e-2 (double, float) with the last thread count for the curves.
+# BASE also runs the lifted float row with the older binary.
 # About 5 minutes at 128^3 on the 2-core machine (plus 1 for the reference on the first run).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -28,6 +30,8 @@ C=(discretization.cells="[$CELLS,$CELLS,$CELLS]" reference=null output.fields=fa
 BDF=(time.integrator=bdf2 time.dt=0.05 time.rtol=5e-4 time.atol=5e-6)
 # time.lift: box (BDF2 on v = u - W, W the exact solution of the box without the cutout): its best setting.
 LIFT=(time.integrator=bdf2 time.dt=0.05 time.rtol=5e-3 time.atol=5e-5 time.lift=box)
+# The same with the steps free between the check times (output.times: steps land on them) and up to 0.5.
+LIFT_TIMES=(time.integrator=bdf2 time.dt=0.5 time.rtol=1.2e-2 time.atol=1.2e-4 time.lift=box "output.times=[0.05,0.1,0.2,0.5,1]")
 bdf_tol() { echo time.integrator=bdf2 time.dt=0.05 time.rtol="$1" time.atol="$($PY -c "print('%g' % ($1 / 100))")"; }
 mkdir -p "$OUT"
 {
@@ -57,10 +61,13 @@ for rep in $(seq "$REPEAT"); do
   s=""; [[ $REPEAT -gt 1 ]] && s="@$rep"
   for th in $THREADS; do
     [[ -n ${BASE:-} ]] && run "run_base-bdf2_double_t$th$s" "$BASE" "$th" "${BDF[@]}"
+    [[ -n ${BASE:-} ]] && run "run_base-bdf2-lift_float_t$th$s" "$BASE" "$th" "${LIFT[@]}" precision=float
     run "run_bdf2_double_t$th$s" "$H" "$th" "${BDF[@]}"
     run "run_bdf2_float_t$th$s" "$H" "$th" "${BDF[@]}" precision=float
     run "run_bdf2-lift_double_t$th$s" "$H" "$th" "${LIFT[@]}"
     run "run_bdf2-lift_float_t$th$s" "$H" "$th" "${LIFT[@]}" precision=float
+    run "run_bdf2-lift-times_double_t$th$s" "$H" "$th" "${LIFT_TIMES[@]}"
+    run "run_bdf2-lift-times_float_t$th$s" "$H" "$th" "${LIFT_TIMES[@]}" precision=float
     [[ -z ${QUICK:-} ]] && run "run_rkl2_double_t$th$s" "$H" "$th" time.integrator=rkl2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
   done
 done
@@ -78,10 +85,10 @@ for r in 2e-4 1e-3 2e-3; do
     run "run_bdf2_${p}_t${th}_r$r" "$H" "$th" $(bdf_tol "$r") precision="$p"
   done
 done
-for r in 2e-3 1e-2; do
+for r in 4e-3 2e-2; do
   for p in double float; do
     # shellcheck disable=SC2046
-    run "run_bdf2-lift_${p}_t${th}_r$r" "$H" "$th" $(bdf_tol "$r") time.lift=box precision="$p"
+    run "run_bdf2-lift-times_${p}_t${th}_r$r" "$H" "$th" $(bdf_tol "$r") time.dt=0.5 "${LIFT_TIMES[@]:4}" precision="$p"
   done
 done
 $PY "$ROOT/tools/bench_time_to_solution_report.py" "$OUT"

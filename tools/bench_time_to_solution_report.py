@@ -47,7 +47,8 @@ def main(out):
         s, a = load(os.path.join(out, name))
         parts = name[4:].split("_")  # run_<integrator>_<precision>_t<threads>[_r<rtol>]
         integ, prec, th = parts[0], parts[1], int(parts[2][1:])
-        default = {"bdf2": "5e-4", "base-bdf2": "5e-4", "bdf2-lift": "5e-3", "rkl2": "1e-3"}
+        default = {"bdf2": "5e-4", "base-bdf2": "5e-4", "bdf2-lift": "5e-3", "base-bdf2-lift": "5e-3",
+                   "bdf2-lift-times": "1.2e-2", "rkl2": "1e-3"}
         rtol = parts[3][1:] if len(parts) > 3 else default.get(integ, "—")
         t_end = float(a["t"][-1])
         err = probe_error(a, ra, t_end)
@@ -75,7 +76,7 @@ def main(out):
         if r["extrap"]:
             note = "wall and pairs extrapolated in steps from the run to t_final < 1"
         elif r["prec"] == "float" and r["dbl"] is not None:
-            note = f"{r['dbl']} of the operator applies in double (explicit start, forcing)"
+            note = f"{r['dbl']} of the operator applies in double (explicit start, forcing)" if r["dbl"] else ""
         if len(r["reps"]) > 1:  # REPEAT: the fastest of interleaved repetitions
             note += ("; " if note else "") + "fastest of " + " / ".join(f"{w:.2f}" for w in r["reps"]) + " s"
         label = "base" if r["integ"].startswith("base-") else "this tree"
@@ -102,7 +103,8 @@ def main(out):
         series.setdefault((r["integ"], r["prec"], r["th"]), []).append(r)
     for (integ, prec, th), rs in sorted(series.items()):
         rs.sort(key=lambda r: r["wall"])
-        c = {"euler": "k", "bdf2": "C0", "bdf2-lift": "C1", "rkl2": "C2", "base-bdf2": "C3"}.get(integ, "C4")
+        c = {"euler": "k", "bdf2": "C0", "bdf2-lift": "C1", "rkl2": "C2", "base-bdf2": "C3", "bdf2-lift-times": "C5",
+             "base-bdf2-lift": "C6"}.get(integ, "C4")
         ls = "-" if th == 2 else "--"
         ax.loglog([r["wall"] for r in rs], [r["err"] for r in rs], ls, marker="o" if prec == "double" else "s",
                   color=c, mfc=c if prec == "double" else "none", ms=7,

@@ -373,7 +373,7 @@ void read_outputs(const DeckNode& root, CorrosionSpec& s) {
     pr->mark_all_known();
   }
   DeckNode out = root.section("output");
-  engine::read_output_section(out, s.output);
+  engine::read_output_section(out, s.output, s.time.t_final);
   s.output.pits = out.boolean("pits");
   s.output.slices = out.boolean("slices");
 }

@@ -28,6 +28,11 @@ constexpr double kPredictorReduction = 0.1;
 // constant), so RKL2 is cheaper up to about 20 stages per step (measured: switching at 12, 16, 20, 24 stages gave
 // 900, 920, 950, 990 FFT pairs at rtol 3e-4 with errors 4.0e-4, 2.1e-4, 1.45e-4, 1.45e-4).
 constexpr int kExplicitStartMaxStages = 20;
+// With time.lift: box the start runs in float (its transforms see v, not u) on a v that starts smooth, and RKL2 pays
+// for longer: 128^3 cube (output.times at the check times, dt 0.5), switching at 20 / 30 stages took 546 / 494 FFT
+// pairs at errors 1.9e-4 / 2.3e-4 (rtol 4e-3 / 1.2e-2), 30 stages at rtol 4e-3 585 pairs and 8.6e-5; 12 stages 545
+// pairs at 5.4e-4, 40 and 50 stages at rtol 1.2e-2 515 and 564.
+constexpr int kLiftedExplicitStartMaxStages = 30;
 
 class Bdf2Stepper final : public Stepper {
  public:
@@ -49,6 +54,7 @@ class Bdf2Stepper final : public Stepper {
       // |u|, would swamp its third-difference error estimate), except with the lift, whose transforms see a field
       // of v's size (EcSystem::set_lift; 128^3 cube: 57 steps in float as 56 in double).
       precise_start_ = !cfg.lift;
+      max_start_stages_ = cfg.lift ? kLiftedExplicitStartMaxStages : kExplicitStartMaxStages;
       rk_->set_precise_stages(precise_start_);
       f0_.resize(n);
       f1_.resize(n);
@@ -95,7 +101,7 @@ class Bdf2Stepper final : public Stepper {
     if (rem <= h * (1 + 1e-9)) h = rem;
     else if (rem < 1.5 * h) h = 0.5 * rem;
     while (true) {
-      if (explicit_ && rk_->stages(h) > kExplicitStartMaxStages) explicit_ = false;
+      if (explicit_ && rk_->stages(h) > max_start_stages_) explicit_ = false;
       const bool rk = explicit_;
       double err = rk ? take_explicit(t, h) : take(t, h, true);
       const double p = rk || hist_.size() >= 3 ? 3.0 : 2.0;  // error exponent: (order + 1)
@@ -243,6 +249,7 @@ class Bdf2Stepper final : public Stepper {
   std::unique_ptr<Rkl2Step> rk_;  // adaptive: explicit start
   std::vector<double> f0_, f1_;   // F(x^n), F(x^{n+1}) of the explicit start
   bool explicit_ = false, f0_valid_ = false, stale_ = false, precise_start_ = true;
+  int max_start_stages_ = kExplicitStartMaxStages;
   long long explicit_steps_ = 0;
   double h_next_ = 0, pending_h_ = 0;
   long long accepted_ = 0, rejected_ = 0;

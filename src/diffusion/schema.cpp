@@ -147,6 +147,7 @@ const schema::Schema& diffusion_schema() {
       key("output.dir", Type::text, "out/diffusion", "the output directory (CLI --out overrides)"),
       range(key("output.every", Type::integer, "0", "fields every N accepted steps (0: first and last only)"), 0, 1e15),
       range(key("output.interval", Type::number, "0", "fields every interval of simulated time (steps land on them)"), 0, kInf),
+      key("output.times", Type::numbers, "", "fields at these simulated times too, ascending in (0, t_final] (steps land on them)"),
       range(key("output.checkpoint_every", Type::integer, "0", "a checkpoint every N accepted steps (0: none)"), 0, 1e15),
       range(key("output.checkpoint_interval", Type::number, "0", "a checkpoint every interval of simulated time"), 0, kInf),
       range(key("output.keep_checkpoints", Type::integer, "2", "periodic checkpoints kept (older ones deleted; 0: all)"), 0,

@@ -470,7 +470,7 @@ void read_outputs(const DeckNode& root, DiffusionSpec& s) {
     pr->mark_all_known();
   }
   DeckNode out = root.section("output");
-  engine::read_output_section(out, s.output);
+  engine::read_output_section(out, s.output, s.time.t_final);
   s.output.slices = out.boolean("slices");
   if (auto ref = root.optional_child("reference")) {  // the local finite-difference reference (Fig. 12)
     ref->choice("type");

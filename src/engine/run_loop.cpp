@@ -33,6 +33,19 @@ double next_multiple(double interval, double t) {
   return (std::floor(t / interval + 1e-9) + 1.0) * interval;
 }
 
+// The first of the ascending `times` after t (beyond 1e-12 of it, relative); infinity when none is left.
+double next_listed(const std::vector<double>& times, double t) {
+  const auto it = std::upper_bound(times.begin(), times.end(), t + 1e-12 * std::max(1.0, std::abs(t)));
+  return it == times.end() ? kInf : *it;
+}
+
+// Is t one of `times` (within 1e-12 of it, relative)?
+bool on_listed(const std::vector<double>& times, double t) {
+  const double tol = 1e-12 * std::max(1.0, std::abs(t));
+  const auto it = std::lower_bound(times.begin(), times.end(), t - tol);
+  return it != times.end() && *it <= t + tol;
+}
+
 bool on_multiple(double interval, double t) {
   if (!(interval > 0)) return false;
   const double k = std::round(t / interval);
@@ -167,6 +180,7 @@ class Loop {
   double next_landing() const {
     double t = s_.t_final;
     t = std::min(t, next_multiple(s_.interval, t_));
+    t = std::min(t, next_listed(s_.times, t_));
     t = std::min(t, next_multiple(s_.checkpoint_interval, t_));
     if (s_.adaptive) t = std::min(t, next_multiple(s_.dt, t_));
     return t;
@@ -204,7 +218,8 @@ class Loop {
     failure_ = m_.after_step(n_, t_);
     if (!failure_.empty()) return;
     record_probes();
-    const bool at_output = (s_.every > 0 && n_ % s_.every == 0) || on_multiple(s_.interval, t_);
+    const bool at_output = (s_.every > 0 && n_ % s_.every == 0) || on_multiple(s_.interval, t_) ||
+                           on_listed(s_.times, t_);
     const bool at_checkpoint = (s_.checkpoint_every > 0 && n_ % s_.checkpoint_every == 0) ||
                                on_multiple(s_.checkpoint_interval, t_);
     if (at_output || at_checkpoint) {

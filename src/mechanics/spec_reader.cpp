@@ -312,7 +312,7 @@ void read_time(const DeckNode& root, MechanicsSpec& s) {
 
 void read_outputs(const DeckNode& root, MechanicsSpec& s) {
   DeckNode out = root.section("output");
-  engine::read_output_section(out, s.output);
+  engine::read_output_section(out, s.output, s.time.t_final);
   s.output.energy_every = out.integer("energy_every");
   DeckNode fr = root.section("fracture");
   const std::string ax = fr.choice("crack_axis");

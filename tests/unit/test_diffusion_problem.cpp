@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "horizon/core/deck.hpp"
 #include "horizon/core/errors.hpp"
@@ -154,5 +155,32 @@ TEST(DiffusionRestart, BitForBit) {
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << variant << " node " << i;
     EXPECT_EQ(full["probes"][0]["u"].get<double>(), part["probes"][0]["u"].get<double>());
+  }
+}
+
+// output.times: fields at the listed times, and the steps land on them (fixed steps shortened onto them, adaptive
+// steps clamped to them); a list that does not ascend within (0, t_final] is refused naming the key.
+TEST(DiffusionOutput, StepsLandOnOutputTimes) {
+  for (const char* time : {"time: {dt: 1.0e-2, t_final: 0.5}",
+                           "time: {dt: 0.25, t_final: 0.5, integrator: bdf2, rtol: 1e-4, atol: 1e-6}"}) {
+    std::string d = deck_1d();
+    d.replace(d.find("time: {dt: 1.0e-2, t_final: 0.5}"), 32, time);
+    d.replace(d.find("output: {dir: /tmp/hz/unused}"), 29, "output: {dir: /tmp/hz/unused, times: [0.033, 0.25]}");
+    const auto s = run_deck(d, horizon::testing::hz("times"));
+    std::vector<double> at;
+    for (const auto& o : s["outputs"])
+      if (o["file"].get<std::string>().rfind("field_", 0) == 0) at.push_back(o["t"].get<double>());
+    ASSERT_EQ(at.size(), 4u) << time;  // t = 0, the two listed times, t_final
+    EXPECT_EQ(at[0], 0.0);
+    EXPECT_NEAR(at[1], 0.033, 1e-15) << time;
+    EXPECT_NEAR(at[2], 0.25, 1e-15) << time;
+    EXPECT_EQ(at[3], 0.5);
+  }
+  for (const char* bad : {"[0.25, 0.033]", "[0.033, 0.6]", "[0, 0.25]", "[-1]"}) {
+    std::string d = deck_1d();
+    d.replace(d.find("output: {dir: /tmp/hz/unused}"), 29,
+              std::string("output: {dir: /tmp/hz/unused, times: ") + bad + "}");
+    const std::string e = error_of(d);
+    EXPECT_NE(e.find("output.times"), std::string::npos) << bad << ": " << e;
   }
 }

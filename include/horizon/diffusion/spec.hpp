@@ -37,6 +37,7 @@ struct OutputSpec {
   std::filesystem::path dir = "out/diffusion";
   std::int64_t every = 0;             ///< fields every N accepted steps (0: none between the first and the last)
   double interval = 0;                ///< fields every `interval` of simulated time (0: none); steps land on them
+  std::vector<double> times;          ///< fields at these simulated times too (ascending, > 0); steps land on them
   std::int64_t checkpoint_every = 0;  ///< checkpoint every N accepted steps (0: none)
   double checkpoint_interval = 0;     ///< checkpoint every interval of simulated time (0: none)
   int keep_checkpoints = 2;           ///< periodic checkpoints kept (older ones deleted; 0: keep all)

@@ -22,17 +22,19 @@ struct Schedule {
   bool steady = false;                ///< one step from 0 to t_final (a steady solve)
   std::int64_t every = 0;             ///< outputs every N accepted steps (0: none between the first and the last)
   double interval = 0;                ///< outputs every `interval` of simulated time (0: none); steps land on them
+  std::vector<double> times;          ///< outputs at these times too (ascending); steps land on them
   std::int64_t checkpoint_every = 0;  ///< checkpoints every N accepted steps
   double checkpoint_interval = 0;     ///< checkpoints every interval of simulated time
   int keep_checkpoints = 2;           ///< periodic checkpoints kept (0: all)
 };
 
-/// Copies a spec's output section (every, interval, checkpoint_every, checkpoint_interval, keep_checkpoints: the
+/// Copies a spec's output section (every, interval, times, checkpoint_every, checkpoint_interval, keep_checkpoints: the
 /// same fields in every physics' spec) into the schedule.
 template <class Output>
 void set_output_times(Schedule& s, const Output& o) {
   s.every = o.every;
   s.interval = o.interval;
+  s.times = o.times;
   s.checkpoint_every = o.checkpoint_every;
   s.checkpoint_interval = o.checkpoint_interval;
   s.keep_checkpoints = o.keep_checkpoints;

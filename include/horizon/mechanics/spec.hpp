@@ -80,6 +80,7 @@ struct OutputSpec {
   std::filesystem::path dir = "out/mechanics";
   std::int64_t every = 0;
   double interval = 0;
+  std::vector<double> times;  ///< outputs at these simulated times too (ascending, > 0); steps land on them
   std::int64_t checkpoint_every = 0;
   double checkpoint_interval = 0;
   int keep_checkpoints = 2;
