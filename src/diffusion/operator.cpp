@@ -128,7 +128,8 @@ class FftOperator final : public Operator {
 
 // Linear operator (eq. 30) with float transforms: u rounded row by row into a float buffer, fftwf r2c, the float
 // multiplier nu (dV mu_hat - beta)/N, c2r, and the result widened into Lu (double, padding zeroed). Passes: one
-// narrowing, one spectral (8-byte complex), one widening: half the bytes of the double pair. Serial only.
+// narrowing, one spectral (8-byte complex), one widening: half the bytes of the double pair. Serial only. The EC
+// system's float field skips the narrowing and widening (apply_in_place; the buffer is then never allocated).
 class FloatFftOperator final : public FloatFieldOperator {
  public:
   FloatFftOperator(const Grid& g, const Kernel& k, double nu, int threads, Planner planner)
