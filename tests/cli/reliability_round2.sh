@@ -139,4 +139,12 @@ expect 2 "time.lift: box needs an initial condition that varies along the Dirich
   -- "$H" check "$D3" "${L3[@]}" initial=x
 expect 2 "time.lift: box needs boundary.mirror: nearest" -- "$H" check "$D3" "${L3[@]}" boundary.mirror=interpolate
 expect 2 "time.lift: expected one of none \\| box" -- "$H" check "$D3" "${L3[@]}" time.lift=yes
+# --- output.times: a lifted float run with free steps lands on the listed times (probe rows there), bad lists exit 2.
+expect 0 "" -- "$H" run "$D3" "${L3[@]}" precision=float time.dt=0.05 "output.times=[0.01,0.03]" --out times -q
+for t in 0.01 0.03 0.05; do
+  /usr/bin/python3 -c "import csv,sys; sys.exit(0 if any(abs(float(r['t']) - $t) < 1e-12 for r in csv.DictReader(open('times/probes.csv'))) else 1)" \
+    && ok || bad "output.times: no probe row at t = $t"
+done
+expect 2 "output.times: expected ascending times, got 0.01 after 0.03 \\(entry 1\\)" -- "$H" check "$D3" "${L3[@]}" "output.times=[0.03,0.01]"
+expect 2 "output.times: expected times in \\(0, time.t_final = 0.05\\], got 0.2 \\(entry 0\\)" -- "$H" check "$D3" "${L3[@]}" "output.times=[0.2]"
 finish
