@@ -8,7 +8,6 @@
 #include "horizon/core/deck.hpp"
 #include "horizon/diffusion/box_lift.hpp"
 #include "horizon/diffusion/ec_system.hpp"
-
 #include "horizon/diffusion/operator.hpp"
 #include "horizon/diffusion/spec.hpp"
 #include "horizon/diffusion/stepper.hpp"
@@ -150,7 +149,6 @@ void BM_EcApplyFloatVsDouble(benchmark::State& st) {
   BoxLift lift(spec, sys.domain().omega);
   ec.set_lift(&lift);
   std::vector<double> x(ec.size()), f(ec.size());
-  AlignedBuffer u(spec.grid.padded_size());
   for (std::size_t q = 0; q < x.size(); ++q) {
     const std::int64_t p = sys.domain().omega[q];
     x[q] = 0.5 + 0.5 * sys.local().coord(2, p / sys.local().padded_x() / sys.local().cells[1]);

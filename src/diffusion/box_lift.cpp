@@ -156,7 +156,11 @@ BoxLift::BoxLift(const DiffusionSpec& s, const std::vector<std::int64_t>& omega)
   axis_ = lift_axis(s, why);
   const int a = axis_;
   const Face& lo = *find_face(s.boundary, a, -1);
-  const auto r = box_nodes(g, lo, *find_face(s.boundary, a, +1));
+  px_ = g.padded_x();
+  ny_ = g.cells[1];
+  for (int b = 0; b < g.dim; ++b)
+    box_[std::size_t(b)] = box_nodes(g, *find_face(s.boundary, b, -1), *find_face(s.boundary, b, +1));
+  const auto r = box_[std::size_t(a)];
   first_ = r[0];
   n_ = r[1] - r[0] + 1;
   const bool dirichlet = lo.type == BcType::dirichlet;
@@ -241,11 +245,6 @@ BoxLift::BoxLift(const DiffusionSpec& s, const std::vector<std::int64_t>& omega)
     a_.assign(A.data(), A.data() + m_);
   }
 
-  px_ = g.padded_x();
-  ny_ = g.cells[1];
-  for (int b = 0; b < 3; ++b) box_[std::size_t(b)] = {0, 0};
-  for (int b = 0; b < g.dim; ++b)
-    box_[std::size_t(b)] = box_nodes(g, *find_face(s.boundary, b, -1), *find_face(s.boundary, b, +1));
   layer_.resize(omega.size());
   for (std::size_t qn = 0; qn < omega.size(); ++qn) {
     const std::int64_t q = box_layer(omega[qn]);

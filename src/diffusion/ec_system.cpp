@@ -30,6 +30,14 @@ void EcSystem::gather_from(const T* u, double* x) const {
   for (std::int64_t q = 0; q < n; ++q) x[q] = double(u[om[q]]);
 }
 
+template <class T>
+void EcSystem::scatter_to(const double* x, T* u) const {
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) u[om[q]] = T(x[q]);
+}
+
 void EcSystem::gather(const double* u, double* x) const { gather_from(u, x); }
 
 void EcSystem::constraints_at(double t) {
@@ -54,8 +62,7 @@ void EcSystem::expand(const double* x, double t, double* u) {
 #pragma omp parallel for num_threads(threads_) schedule(static)
     for (std::int64_t q = 0; q < n; ++q) u[om[q]] = x[q] + W[layer[q]];
   } else {
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t q = 0; q < n; ++q) u[om[q]] = x[q];
+    scatter_to(x, u);
   }
   constraints_at(t);
   sys_.constrain(u);
@@ -137,12 +144,8 @@ void EcSystem::constrain_field(T* U, double t) {
   }
 }
 
-void EcSystem::apply_float(const double* x, double t, bool homogeneous) {
+void EcSystem::transform_float(double t, bool homogeneous) {
   float* U = Uf_.data();
-  const std::int64_t n = std::int64_t(d_.omega.size());
-  const std::int64_t* om = d_.omega.data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) U[om[q]] = float(x[q]);
   if (homogeneous) {
     sys_.constraints().apply_homogeneous(U);
   } else {
@@ -154,15 +157,17 @@ void EcSystem::apply_float(const double* x, double t, bool homogeneous) {
 }
 
 void EcSystem::apply_field(double t, bool precise) {
-  constraints_at(t);
   if (f32_ && !precise) {
-    constrain_field(Uf_.data(), t);
-    sys_.apply(Uf_.data(), t);
-    ++applies_;
+    transform_float(t, false);
   } else {
+    constraints_at(t);
     constrain_field(U_.data(), t);
     op(U_.data(), lu(), t, precise);
   }
+  update_source(t);
+}
+
+void EcSystem::update_source(double t) {
   const NodeFunction* src = sys_.source();
   if (src && (src->depends_on_time() ? t != t_r_ : t_r_ == -1e300)) {
     src->evaluate_at(d_.omega, nullptr, t, r_.data());
@@ -177,11 +182,8 @@ void EcSystem::rhs_field(const double* U, double t, double* f, bool precise) {
 }
 
 void EcSystem::add_source(double t, double* f) {
-  if (const NodeFunction* src = sys_.source()) {
-    if (src->depends_on_time() ? t != t_r_ : t_r_ == -1e300) {
-      src->evaluate_at(d_.omega, nullptr, t, r_.data());
-      t_r_ = t;
-    }
+  if (sys_.source()) {
+    update_source(t);
     const std::int64_t n = std::int64_t(d_.omega.size());
     const std::int64_t* om = d_.omega.data();
     const double* r = r_.data();
@@ -191,25 +193,18 @@ void EcSystem::add_source(double t, double* f) {
 }
 
 void EcSystem::rhs(const double* x, double t, double* f, bool precise) {
+  // F(x, t), or with a lift F_v(x, t) = [L (E_0 x + D(t))]_Omega (+ r): see set_lift.
   if (f32_ && !precise) {
-    apply_float(x, t, false);
+    scatter_to(x, Uf_.data());
+    transform_float(t, false);
     gather_from(Uf_.data(), f);
     add_source(t, f);
     return;
   }
-  if (!lift_) {
-    expand(x, t, U_.data());
-    rhs_field(U_.data(), t, f, precise);
-    return;
-  }
-  double* U = U_.data();  // F_v(x, t) = [L (E_0 x + D(t))]_Omega (+ r): see set_lift
-  const std::int64_t n = std::int64_t(d_.omega.size());
-  const std::int64_t* om = d_.omega.data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) U[om[q]] = x[q];
+  scatter_to(x, U_.data());
   constraints_at(t);
-  constrain_field(U, t);
-  rhs_field(U, t, f, precise);
+  constrain_field(U_.data(), t);
+  rhs_field(U_.data(), t, f, precise);
 }
 
 void EcSystem::forcing(double t, double* f) {
@@ -236,7 +231,8 @@ void EcSystem::forcing(double t, double* f) {
 
 void EcSystem::jacobian(const double* x, double* y) {
   if (f32_) {  // float field: E_0 directly (the linear part of the maps)
-    apply_float(x, t_set_, true);
+    scatter_to(x, Uf_.data());
+    transform_float(t_set_, true);
     gather_from(Uf_.data(), y);
     return;
   }
@@ -249,10 +245,7 @@ void EcSystem::jacobian(const double* x, double* y) {
     g0_ready_ = true;
   }
   double* U = U_.data();
-  const std::int64_t n = std::int64_t(d_.omega.size());
-  const std::int64_t* om = d_.omega.data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t q = 0; q < n; ++q) U[om[q]] = x[q];
+  scatter_to(x, U);
   sys_.constrain(U);
   const std::int64_t ng = std::int64_t(d_.gamma.size());
   const std::int64_t* gm = d_.gamma.data();

@@ -102,11 +102,14 @@ class EcSystem {
   // Gamma and Lambda of U for the constraints at the last constraints_at(t): E(x), or with a lift E_0(x) + D(t).
   template <class T>
   void constrain_field(T* U, double t);
-  // Uf_ <- E(x) (lifted: E_0(x) + D(t); homogeneous: E_0(x)), transformed in place (single(), not precise).
-  void apply_float(const double* x, double t, bool homogeneous);
+  // Uf_ (its Omega values written) <- E (lifted: E_0 + D(t); homogeneous: E_0) of them, transformed in place.
+  void transform_float(double t, bool homogeneous);
+  void update_source(double t);          // r_ <- r(t) on Omega when it is not current
   void add_source(double t, double* f);  // f += r(t) on Omega (no-op without a source)
   template <class T>
-  void gather_from(const T* u, double* x) const;
+  void gather_from(const T* u, double* x) const;  // x <- u on Omega
+  template <class T>
+  void scatter_to(const double* x, T* u) const;   // u on Omega <- x
   void op(const double* U, double* LU, double t, bool precise = false);
   double* lu() { return in_place_ ? U_.data() : LU_.data(); }
   DiffusionSystem& sys_;
