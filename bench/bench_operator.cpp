@@ -8,6 +8,7 @@
 #include "horizon/core/deck.hpp"
 #include "horizon/diffusion/box_lift.hpp"
 #include "horizon/diffusion/ec_system.hpp"
+#include "horizon/diffusion/rkl2.hpp"
 #include "horizon/diffusion/operator.hpp"
 #include "horizon/diffusion/spec.hpp"
 #include "horizon/diffusion/stepper.hpp"
@@ -171,6 +172,49 @@ void BM_EcApplyFloatVsDouble(benchmark::State& st) {
   st.counters["double_over_float"] = td / tf;
 }
 
+// The same cube: one float RKL2 step of the lifted system (h = 5e-3, 14 stages: the explicit start of issue 17's
+// BDF2 runs) with the stages in the increment form (d_j = Y_j - Y_0 in float, Rkl2Step::set_increment_form) and
+// carrying Y_j in double, alternately inside each iteration.
+void BM_Rkl2StepIncrementsVsStates(benchmark::State& st) {
+  const std::string deck = HORIZON_SOURCE_DIR "/examples/diffusion-3d-cube-cutout/deck.yaml";
+  const std::string n = std::to_string(st.range(0));
+  const horizon::Deck d = horizon::Deck::load(
+      deck, {"discretization.cells=[" + n + "," + n + "," + n + "]", "reference=null", "precision=float",
+             "time.integrator=bdf2", "time.dt=0.05", "time.rtol=5e-3", "time.atol=5e-5", "time.lift=box",
+             "threads=" + std::to_string(st.range(1))});
+  const DiffusionSpec spec = read_spec(d.root());
+  DiffusionSystem sys(spec, horizon::engine::make_serial_decomposition(spec.grid), spec.threads);
+  EcSystem ec(sys);
+  BoxLift lift(spec, sys.domain().omega);
+  ec.set_lift(&lift);
+  std::vector<double> x(ec.size()), f0(ec.size()), y(ec.size()), f1(ec.size());
+  for (std::size_t q = 0; q < x.size(); ++q) {
+    const std::int64_t p = sys.domain().omega[q];
+    x[q] = 0.5 + 0.5 * sys.local().coord(2, p / sys.local().padded_x() / sys.local().cells[1]);
+  }
+  const double t = 0.05, h = 5e-3;
+  ec.unlift(t, x.data());
+  ec.rhs(x.data(), t, f0.data(), false);
+  Rkl2Step rk(ec, spec.time.rate, spec.time.safety);
+  const int s = rk.stages(h);
+  double ti = 0, tp = 0;
+  using clock = std::chrono::steady_clock;
+  for (auto _ : st) {
+    for (bool inc : {true, false}) {
+      rk.set_increment_form(inc);
+      const auto t0 = clock::now();
+      rk.take(x.data(), f0.data(), t, h, s, y.data());
+      rk.rhs_of_last(t + h, f1.data());
+      (inc ? ti : tp) += std::chrono::duration<double>(clock::now() - t0).count();
+      benchmark::DoNotOptimize(f1.data());
+    }
+  }
+  st.counters["stages"] = s;
+  st.counters["increments_ms"] = 1e3 * ti / double(st.iterations());
+  st.counters["states_ms"] = 1e3 * tp / double(st.iterations());
+  st.counters["states_over_increments"] = tp / ti;
+}
+
 }  // namespace
 
 // Arguments: cells per axis, threads [, float?, rk4?]. Sizes keep `make bench` short.
@@ -182,6 +226,7 @@ BENCHMARK(BM_FusedStep)->Args({128, 1, 0, 0})->Args({128, 2, 0, 0})->Args({128, 
     ->Args({64, 1, 0, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FftOperatorApply)->Args({64, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EcApplyFloatVsDouble)->Args({128, 1})->Args({128, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Rkl2StepIncrementsVsStates)->Args({128, 1})->Args({128, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DirectApply)->Args({32, 1})->Args({64, 1})->Args({64, 2})->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

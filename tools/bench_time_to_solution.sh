@@ -9,11 +9,13 @@
 #        an exact-in-time reference by the exponential integrator: a "vs exact" column and the reference's own error),
 #        REPEAT=n (the per-thread rows n times, interleaved, each row keeping its fastest run: on a VM whose speed
 #        drifts between runs the minimum is the run least disturbed)
+# "wall s" is the run loop's summary.json wall_seconds; "process s" the whole `horizon run` (reading the deck, building
+# the domain, maps and plans included).
 # Rows: adaptive BDF2 (rtol 5e-4, atol 5e-6: its best setting), BDF2 with time.lift: box on the 0.05 landing grid
 # (rtol 5e-3, atol 5e-5) and lifted with output.times at the five check times and steps up to 0.5 (bdf2-lift-times:
 # rtol 1.2e-2, atol 1.2e-4, the best setting), double and float, and adaptive RKL2 (rtol 1e-3) per thread count; BDF2 at
 # rtol 2e-4, 1e-3, 2e-3 and lifted BDF2 with output.times at 4e-3, 2e-2 (double, float) with the last thread count for the curves.
-# BASE also runs the lifted float row with the older binary.
+# BASE also runs the lifted float rows (0.05 grid and output.times) with the older binary.
 # About 5 minutes at 128^3 on the 2-core machine (plus 1 for the reference on the first run).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -44,7 +46,9 @@ cat "$OUT/meta.txt"
 run() {  # NAME BINARY THREADS ARGS...
   local name=$1 bin=$2 th=$3; shift 3
   rm -rf "${OUT:?}/$name"
+  local t0; t0=$(date +%s.%N)
   OMP_WAIT_POLICY=passive "$bin" run "$D" "${C[@]}" --threads "$th" "$@" --out "$OUT/$name"
+  $PY -c "import sys; print(round(float(sys.argv[2]) - float(sys.argv[1]), 3))" "$t0" "$(date +%s.%N)" > "$OUT/$name/process_seconds.txt"
   echo "$name: $($PY -c "import json,sys;s=json.load(open(sys.argv[1]));print(round(s['wall_seconds'],2),'s')" "$OUT/$name/summary.json")  (load $(cut -d' ' -f1 /proc/loadavg))" | tee -a "$OUT/meta.txt"
 }
 if [[ ! -f $OUT/ref/summary.json || -n ${REF_RERUN:-} ]]; then
@@ -62,6 +66,7 @@ for rep in $(seq "$REPEAT"); do
   for th in $THREADS; do
     [[ -n ${BASE:-} ]] && run "run_base-bdf2_double_t$th$s" "$BASE" "$th" "${BDF[@]}"
     [[ -n ${BASE:-} ]] && run "run_base-bdf2-lift_float_t$th$s" "$BASE" "$th" "${LIFT[@]}" precision=float
+    [[ -n ${BASE:-} ]] && run "run_base-bdf2-lift-times_float_t$th$s" "$BASE" "$th" "${LIFT_TIMES[@]}" precision=float
     run "run_bdf2_double_t$th$s" "$H" "$th" "${BDF[@]}"
     run "run_bdf2_float_t$th$s" "$H" "$th" "${BDF[@]}" precision=float
     run "run_bdf2-lift_double_t$th$s" "$H" "$th" "${LIFT[@]}"

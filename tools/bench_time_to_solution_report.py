@@ -48,7 +48,7 @@ def main(out):
         parts = name[4:].split("_")  # run_<integrator>_<precision>_t<threads>[_r<rtol>]
         integ, prec, th = parts[0], parts[1], int(parts[2][1:])
         default = {"bdf2": "5e-4", "base-bdf2": "5e-4", "bdf2-lift": "5e-3", "base-bdf2-lift": "5e-3",
-                   "bdf2-lift-times": "1.2e-2", "rkl2": "1e-3"}
+                   "bdf2-lift-times": "1.2e-2", "base-bdf2-lift-times": "1.2e-2", "rkl2": "1e-3"}
         rtol = parts[3][1:] if len(parts) > 3 else default.get(integ, "—")
         t_end = float(a["t"][-1])
         err = probe_error(a, ra, t_end)
@@ -64,11 +64,13 @@ def main(out):
         dbl = s.get("step_cost", {}).get("operator_applies_double")
         reps = sorted(json.load(open(os.path.join(out, n, "summary.json")))["wall_seconds"]
                       for n in os.listdir(out) if n.startswith(name + "@") and completed(os.path.join(out, n)))
+        pf = os.path.join(out, name, "process_seconds.txt")  # the whole `horizon run` (setup included), when recorded
+        proc = None if extrap or not os.path.isfile(pf) else float(open(pf).read())
         rows.append(dict(name=name, integ=integ, prec=prec, th=th, steps=s["steps"], pairs=pairs, wall=wall, err=err,
-                         dmean=dmean, extrap=extrap, dbl=dbl, rtol=rtol, err_exact=err_exact, reps=reps))
+                         dmean=dmean, extrap=extrap, dbl=dbl, rtol=rtol, err_exact=err_exact, reps=reps, proc=proc))
     euler = next((r for r in rows if r["integ"] == "euler"), None)
-    lines = ["| run | integrator | rtol | precision | threads | steps | FFT pairs | wall s | max probe diff | \\|Δ mean_u\\| | "
-             "goal accuracy? | vs Euler (2 thr) | vs exact | notes |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| run | integrator | rtol | precision | threads | steps | FFT pairs | wall s | process s | max probe diff | \\|Δ mean_u\\| | "
+             "goal accuracy? | vs Euler (2 thr) | vs exact | notes |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(rows, key=lambda r: (r["th"], r["wall"])):
         ok = r["err"] <= GOAL_PROBE and (r["dmean"] is None or r["dmean"] <= GOAL_MEAN)
         sp = f"{euler['wall'] / r['wall']:.1f}×" if euler else "—"
@@ -82,7 +84,7 @@ def main(out):
         label = "base" if r["integ"].startswith("base-") else "this tree"
         dm = "—" if r["dmean"] is None else f"{r['dmean']:.1e}"
         lines.append(f"| {label} | {r['integ'].replace('base-', '')} | {r['rtol']} | {r['prec']} | {r['th']} | {r['steps']} | "
-                     f"{r['pairs']} | {r['wall']:.2f} | {r['err']:.2e} | {dm} | {'yes' if ok else 'no'} | {sp} | "
+                     f"{r['pairs']} | {r['wall']:.2f} | {'—' if r['proc'] is None else format(r['proc'], '.2f')} | {r['err']:.2e} | {dm} | {'yes' if ok else 'no'} | {sp} | "
                      f"{'—' if r['err_exact'] is None else format(r['err_exact'], '.2e')} | {note} |")
     if exact:
         lines += ["", f"Reference (RKL2 dt 1e-3, {rs['wall_seconds']:.1f} s) against the exponential integrator "
@@ -104,7 +106,7 @@ def main(out):
     for (integ, prec, th), rs in sorted(series.items()):
         rs.sort(key=lambda r: r["wall"])
         c = {"euler": "k", "bdf2": "C0", "bdf2-lift": "C1", "rkl2": "C2", "base-bdf2": "C3", "bdf2-lift-times": "C5",
-             "base-bdf2-lift": "C6"}.get(integ, "C4")
+             "base-bdf2-lift": "C6", "base-bdf2-lift-times": "C7"}.get(integ, "C4")
         ls = "-" if th == 2 else "--"
         ax.loglog([r["wall"] for r in rs], [r["err"] for r in rs], ls, marker="o" if prec == "double" else "s",
                   color=c, mfc=c if prec == "double" else "none", ms=7,

@@ -144,6 +144,32 @@ void EcSystem::constrain_field(T* U, double t) {
   }
 }
 
+bool EcSystem::increments() const {
+  const NodeFunction* src = sys_.source();
+  return !sys_.constraints().depends_on_time() && (!src || !src->depends_on_time());
+}
+
+void EcSystem::apply_increment(double t, double t0) {
+  float* U = Uf_.data();
+  sys_.constraints().apply_homogeneous(U);  // E_0 d (the constant data cancel in the difference)
+  if (lift_ && t != t0) {  // D(t) - D(t0) = sum_q w_q (W(t) - W(t0))(layer of q) on the cutouts' Gamma nodes
+    const double* W0 = lift_tables(t0).w;
+    const double* W1 = lift_tables(t).w;  // the other slot: W0 stays valid
+    const std::int64_t n = std::int64_t(lg_.node.size());
+    const std::int64_t *node = lg_.node.data(), *ptr = lg_.ptr.data();
+    const std::uint32_t* layer = lg_.layer.data();
+    const double* coef = lg_.coef.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) {
+      double d = 0;
+      for (std::int64_t q = ptr[k]; q < ptr[k + 1]; ++q) d += coef[q] * (W1[layer[q]] - W0[layer[q]]);
+      U[node[k]] = float(double(U[node[k]]) + d);
+    }
+  }
+  sys_.apply(U, t);
+  ++applies_;
+}
+
 void EcSystem::transform_float(double t, bool homogeneous) {
   float* U = Uf_.data();
   if (homogeneous) {
@@ -227,6 +253,27 @@ void EcSystem::forcing(double t, double* f) {
     f0_.assign(f, f + d_.omega.size());
     f0_ready_ = true;
   }
+}
+
+template <class T>
+void EcSystem::gather_shifted(const T* lu, double a, double b, const double* x, double* y) const {
+  const std::int64_t n = std::int64_t(d_.omega.size());
+  const std::int64_t* om = d_.omega.data();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) y[q] = a * x[q] - b * double(lu[om[q]]);
+}
+
+void EcSystem::shifted_jacobian(double a, double b, const double* x, double* y) {
+  if (f32_) {
+    scatter_to(x, Uf_.data());
+    transform_float(t_set_, true);
+    gather_shifted(Uf_.data(), a, b, x, y);
+    return;
+  }
+  jacobian(x, y);
+  const std::int64_t n = std::int64_t(d_.omega.size());
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t q = 0; q < n; ++q) y[q] = a * x[q] - b * y[q];
 }
 
 void EcSystem::jacobian(const double* x, double* y) {

@@ -20,13 +20,7 @@ KrylovResult ShiftedSolver::solve(double a, double b, const double* rhs, double*
     a_ = a;
     b_ = b;
   }
-  const std::int64_t n = std::int64_t(sys_.size());
-  const int th = sys_.threads();
-  auto A = [&](const double* v, double* y) {
-    sys_.jacobian(v, y);
-#pragma omp parallel for num_threads(th) schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) y[i] = a * v[i] - b * y[i];
-  };
+  auto A = [&](const double* v, double* y) { sys_.shifted_jacobian(a, b, v, y); };
   auto M = [&](const double* v, double* z) { pc_.apply(v, z); };
   const double use_tol = tol > 0 ? tol : s_.tol;
   KrylovResult r = gmres_.solve(A, M, rhs, x, use_tol, initial_factor);

@@ -79,6 +79,23 @@ void stage_pass(std::int64_t N, int th, const std::int64_t* om, T* U, const T* L
   }
 }
 
+// One stage of the increment form (float field of a linear EC system, EcSystem::increments()): d_j = Y_j - Y_0,
+// d_j = mu d_{j-1} + nu d_{j-2} + mt h L_{j-1} + (mt + gt) h F(Y_0) (the Y_0 terms cancel: mu + nu + c0 = 1), where
+// F(Y_{j-1}) = F(Y_0) + L_{j-1} and L_{j-1} = LU the transform of the increment d_{j-1}; written to dj and to U.
+// First: d_{j-2} = d_0 = 0 (no dm2). dj may be dm2 (read first at the same index).
+template <bool First>
+void increment_pass(std::int64_t N, int th, const std::int64_t* om, float* U, const float* LU, const float* dm1,
+                    const float* dm2, float* dj, const double* f0, double mu, double nv, double mtd, double ftd) {
+#pragma omp parallel for num_threads(th) schedule(static)
+  for (std::int64_t i = 0; i < N; ++i) {
+    const std::int64_t p = om[i];
+    const double d2 = First ? 0.0 : double(dm2[i]);
+    const float v = float(mu * double(dm1[i]) + nv * d2 + mtd * double(LU[p]) + ftd * f0[i]);
+    dj[i] = v;
+    U[p] = v;
+  }
+}
+
 // stage_pass with its compile-time flag chosen at run time.
 template <bool InPlace, class T>
 void stage_pass_for(bool source, std::int64_t N, int th, const std::int64_t* om, T* U, const T* LU,
@@ -101,8 +118,55 @@ const float* Rkl2Step::applied<float>() const {
 
 bool Rkl2Step::float_field() const { return sys_.single() && !precise_stages_; }
 
+bool Rkl2Step::increment_form() const { return increments_ && float_field() && sys_.increments(); }
+
 const double* Rkl2Step::take(const double* y0, const double* f0, double t, double h, int s, double* out) {
+  if (increment_form()) return take_increments(y0, f0, t, h, s, out);
   return float_field() ? take_on(sys_.field_f(), y0, f0, t, h, s, out) : take_on(sys_.field(), y0, f0, t, h, s, out);
+}
+
+const double* Rkl2Step::take_increments(const double* y0, const double* f0, double t, double h, int s, double* out) {
+  const Coefficients& C = coefficients(s);
+  const std::int64_t N = std::int64_t(sys_.size());
+  const int th = sys_.threads();
+  const std::int64_t* om = sys_.domain().omega.data();
+  float* U = sys_.field_f();
+  if (da_.size() != std::size_t(N)) {
+    da_.resize(std::size_t(N));
+    db_.resize(std::size_t(N));
+  }
+  inc_t0_ = t;
+  inc_f0_ = f0;
+  float* m1 = db_.data();  // d_{j-1}
+  float* m2 = nullptr;     // d_{j-2} (null while it is d_0 = 0)
+  {
+    const double m1h = C.mt[1] * h;
+#pragma omp parallel for num_threads(th) schedule(static)
+    for (std::int64_t i = 0; i < N; ++i) {
+      const float v = float(m1h * f0[i]);
+      m1[i] = v;
+      U[om[i]] = v;
+    }
+  }
+  for (int j = 2; j <= s; ++j) {
+    const double tp = j - 1 == s ? t + h : t + C.ct[std::size_t(j - 1)] * h;
+    sys_.apply_increment(tp, t);  // L_{j-1}: F(Y_{j-1}) - F(Y_0)
+    const float* LU = sys_.applied_f();
+    const double mu = C.mu[std::size_t(j)], nv = C.nu[std::size_t(j)];
+    const double mtd = C.mt[std::size_t(j)] * h, ftd = (C.mt[std::size_t(j)] + C.gt[std::size_t(j)]) * h;
+    if (m2) {
+      increment_pass<false>(N, th, om, U, LU, m1, m2, m2, f0, mu, nv, mtd, ftd);
+      std::swap(m1, m2);
+    } else {
+      increment_pass<true>(N, th, om, U, LU, m1, nullptr, da_.data(), f0, mu, nv, mtd, ftd);
+      m2 = m1;
+      m1 = da_.data();
+    }
+  }
+  double* y = out ? out : a_.data();
+#pragma omp parallel for num_threads(th) schedule(static)
+  for (std::int64_t i = 0; i < N; ++i) y[i] = y0[i] + double(m1[i]);
+  return y;
 }
 
 template <class T>
@@ -145,6 +209,16 @@ const double* Rkl2Step::take_on(T* U, const double* y0, const double* f0, double
 }
 
 void Rkl2Step::rhs_of_last(double t, double* f) {
+  if (increment_form()) {  // F(Y_s) = F(Y_0) + L (E_0 d_s + D(t) - D(t_0)); the field holds d_s
+    sys_.apply_increment(t, inc_t0_);
+    const float* LU = sys_.applied_f();
+    const double* f0 = inc_f0_;
+    const std::int64_t N = std::int64_t(sys_.size());
+    const std::int64_t* om = sys_.domain().omega.data();
+#pragma omp parallel for num_threads(sys_.threads()) schedule(static)
+    for (std::int64_t i = 0; i < N; ++i) f[i] = f0[i] + double(LU[om[i]]);
+    return;
+  }
   sys_.apply_field(t, precise_stages_);
   if (float_field()) last_rhs(sys_.applied_f(), f);
   else last_rhs(sys_.applied(), f);

@@ -13,6 +13,7 @@
 #include "horizon/core/deck.hpp"
 #include "horizon/diffusion/box_lift.hpp"
 #include "horizon/diffusion/ec_system.hpp"
+#include "horizon/diffusion/rkl2.hpp"
 #include "horizon/diffusion/spec.hpp"
 #include "horizon/diffusion/system.hpp"
 #include "horizon/engine/domain.hpp"
@@ -252,6 +253,74 @@ TEST(BoxLift, FloatRoundOffScalesWithVNotU) {
   EXPECT_GT(e_lifted, 0.0) << "float transforms that round nothing test nothing";
   EXPECT_LT(e_lifted, 0.1 * e_plain) << "lifted float error " << e_lifted << ", plain " << e_plain;
   std::printf("float - double right side, max over Omega: lifted %.3e, plain %.3e\n", e_lifted, e_plain);
+}
+
+// Float RKL2 stages in the increment form (Rkl2Step::set_increment_form) transform d_j = Y_j - Y_0, not Y_j: one
+// step of the unlifted cube from u = W(t) + v (|u| up to 1) agrees with the double step, and F(Y_s) with the double
+// F, far closer than float stages that carry Y_j, whose round-off is relative to |u| instead of |d| ~ h |F|.
+TEST(BoxLift, FloatIncrementStagesRoundRelativeToTheIncrement) {
+  PennyCube c("float");
+  EcSystem& ec = c.plain;
+  ASSERT_TRUE(ec.single());
+  ASSERT_TRUE(ec.increments());
+  const auto& layer = c.lift.layer_of_omega();
+  const std::size_t n = c.sys.domain().omega.size();
+  const double t = 0.02, h = 30 * c.spec.time.safety / c.spec.time.rate;  // (s^2 + s - 2)/2 >= 30: 8 stages
+  std::vector<double> w(std::size_t(c.lift.nodes())), u = c.smooth(0.05);
+  c.lift.tables(t, w.data(), nullptr);
+  for (std::size_t q = 0; q < n; ++q) u[q] += w[layer[q]];
+  std::vector<double> f0(n), yd(n), yi(n), yp(n), fd(n), fi(n), fp(n);
+  ec.rhs(u.data(), t, f0.data(), true);
+  Rkl2Step rk(ec, c.spec.time.rate, c.spec.time.safety);
+  const int s = rk.stages(h);
+  ASSERT_GE(s, 4);
+  auto step = [&](bool precise, bool increments, std::vector<double>& y, std::vector<double>& f1) {
+    rk.set_precise_stages(precise);
+    rk.set_increment_form(increments);
+    rk.take(u.data(), f0.data(), t, h, s, y.data());
+    rk.rhs_of_last(t + h, f1.data());
+  };
+  step(true, true, yd, fd);    // double stages (the increment form applies to float ones only)
+  step(false, true, yi, fi);   // float increments
+  step(false, false, yp, fp);  // float stages carrying Y_j
+  double dmax = 0, umax = 0, ei = 0, ep = 0, gi = 0, gp = 0, fmax = 0;
+  for (std::size_t q = 0; q < n; ++q) {
+    dmax = std::max(dmax, std::abs(yd[q] - u[q]));
+    umax = std::max(umax, std::abs(u[q]));
+    ei = std::max(ei, std::abs(yi[q] - yd[q]));
+    ep = std::max(ep, std::abs(yp[q] - yd[q]));
+    gi = std::max(gi, std::abs(fi[q] - fd[q]));
+    gp = std::max(gp, std::abs(fp[q] - fd[q]));
+    fmax = std::max(fmax, std::abs(fd[q]));
+  }
+  std::printf("float - double RKL2 step (s = %d, max|u| %.2f, max|d| %.3e): increments %.3e, Y_j stages %.3e; "
+              "F(Y_s): %.3e, %.3e of %.3e\n", s, umax, dmax, ei, ep, gi, gp, fmax);
+  EXPECT_GT(dmax, 1e-3) << "a step that does not move tests nothing";
+  EXPECT_LT(dmax, 0.2 * umax) << "the increment should be small against the state for this test to mean anything";
+  EXPECT_GT(ei, 0.0) << "float stages that round nothing test nothing";
+  EXPECT_LT(ei, 0.3 * ep) << "increments " << ei << ", float stages carrying Y_j " << ep;
+  EXPECT_LT(gi, 0.3 * gp) << "F(Y_s): increments " << gi << ", float stages carrying Y_j " << gp;
+
+  // Lifted: the stages' transforms add D(t_j) - D(t_0) (the penny's Gamma data move with W): the float increment
+  // step is the double one to float round-off of d.
+  Rkl2Step rl(c.lifted, c.spec.time.rate, c.spec.time.safety);
+  const std::vector<double> v = c.smooth(0.05);
+  c.lifted.rhs(v.data(), t, f0.data(), true);
+  for (bool precise : {true, false}) {
+    rl.set_precise_stages(precise);
+    rl.take(v.data(), f0.data(), t, h, s, (precise ? yd : yi).data());
+    rl.rhs_of_last(t + h, (precise ? fd : fi).data());
+  }
+  double dl = 0, el = 0, gl = 0;
+  for (std::size_t q = 0; q < n; ++q) {
+    dl = std::max(dl, std::abs(yd[q] - v[q]));
+    el = std::max(el, std::abs(yi[q] - yd[q]));
+    gl = std::max(gl, std::abs(fi[q] - fd[q]));
+  }
+  std::printf("lifted: max|d| %.3e, float - double step %.3e, F(Y_s) %.3e\n", dl, el, gl);
+  EXPECT_GT(dl, 1e-3);
+  EXPECT_LT(el, 1e-5 * dl);
+  EXPECT_LT(gl, 1e-5 * fmax);
 }
 
 void expect_refused(const std::string& text, const std::string& needle) {

@@ -47,6 +47,9 @@ class EcSystem {
   void rhs_field(const double* U, double t, double* f, bool precise = false);
   /// y <- J x (linear operator only): one operator apply on the homogeneous extension.
   void jacobian(const double* x, double* y);
+  /// y <- a x - b J x (the shifted operator of an implicit stage), the combination fused into the float path's
+  /// gather pass; y must not alias x.
+  void shifted_jacobian(double a, double b, const double* x, double* y);
   /// Fused access for steppers that combine stages over Omega in one pass: write the Omega values of the next
   /// evaluation point into field()[omega[q]] (Gamma and Lambda are owned by the system), then apply_field(t)
   /// applies the constraints at t and the operator; F on Omega is then applied()[omega[q]] + source()[omega[q]]
@@ -63,6 +66,14 @@ class EcSystem {
   float* field_f() { return Uf_.data(); }
   const float* applied_f() const { return Uf_.data(); }
   const double* source() const { return sys_.source() ? r_.data() : nullptr; }
+  /// Increments of a float field (linear EC system): with increments(), F(x0 + d, t) = F(x0, t0) + L (E_0 d +
+  /// D(t) - D(t0)) exactly, so a stage can transform the increment d instead of x0 + d (float round-off relative to
+  /// |d|, not |x0|). True when nothing but the lift's D (time.lift: box) depends on t: Gamma data and the source
+  /// constant in time (then they cancel in the difference).
+  bool increments() const;
+  /// The field_f() holding d on Omega <- L (E_0 d + D(t) - D(t0)) in place (one float apply); F(x0 + d, t) on Omega
+  /// is then F(x0, t0) + applied_f()[omega[q]]. Needs single() and increments().
+  void apply_increment(double t, double t0);
   /// f <- F(0, t) (boundary data and source only; double transforms, float ones with a lift: see set_lift). When
   /// neither the boundary data nor the source depend on t the first result is cached and later calls copy it (no
   /// operator apply).
@@ -110,6 +121,8 @@ class EcSystem {
   void gather_from(const T* u, double* x) const;  // x <- u on Omega
   template <class T>
   void scatter_to(const double* x, T* u) const;   // u on Omega <- x
+  template <class T>
+  void gather_shifted(const T* lu, double a, double b, const double* x, double* y) const;  // y <- a x - b lu on Omega
   void op(const double* U, double* LU, double t, bool precise = false);
   double* lu() { return in_place_ ? U_.data() : LU_.data(); }
   DiffusionSystem& sys_;

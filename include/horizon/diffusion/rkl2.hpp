@@ -32,11 +32,16 @@ class Rkl2Step {
   /// Stages with double transforms also with `precision: float` (EcSystem::apply_field(t, true)); otherwise,
   /// with EcSystem::single(), the stages write the system's float field.
   void set_precise_stages(bool on) { precise_stages_ = on; }
+  /// Float stages of a linear EC system with data constant in time (EcSystem::increments()) carry and transform the
+  /// increments d_j = Y_j - Y_0 (F(Y_j) = F(Y_0) + L(E_0 d_j + D(t_j) - D(t_0)): the float round-off is relative
+  /// to |d|, about h |F|, instead of |Y|, and a stage pass reads 3 float vectors and F(Y_0) instead of 4 double
+  /// ones). On by default; off: the stages carry Y_j (as with double stages).
+  void set_increment_form(bool on) { increments_ = on; }
   /// Smallest stable stage count for a step h.
   int stages(double h) const { return rkl2_stages(rate_, h, safety_); }
   /// Y_s of one step of size h with s stages from y0 at time t, f0 = F(y0, t); the pointer (an internal buffer, or
   /// `out` when given: an |Omega| vector other than y0 and f0) stays valid until the next call. Y_s is also left in
-  /// the system's field (field_f() when the stages are float).
+  /// the system's field (field_f() when the stages are float; its increment Y_s - y0 in the increment form).
   const double* take(const double* y0, const double* f0, double t, double h, int s, double* out = nullptr);
   /// f <- F(Y_s, t) for the Y_s of the last take (one apply, no scatter; the stages' precision).
   void rhs_of_last(double t, double* f);
@@ -55,6 +60,10 @@ class Rkl2Step {
   };
   const Coefficients& coefficients(int s);
   bool float_field() const;  // the stages write EcSystem::field_f() (single(), not precise)
+  // Float field of a linear EC system with data constant in time (EcSystem::increments()): the stages carry
+  // d_j = Y_j - Y_0 in float and transform d_j (take_increments), not Y_j.
+  bool increment_form() const;
+  const double* take_increments(const double* y0, const double* f0, double t, double h, int s, double* out);
   template <class T>
   const double* take_on(T* U, const double* y0, const double* f0, double t, double h, int s, double* out);
   template <class T>
@@ -63,9 +72,12 @@ class Rkl2Step {
   void last_rhs(const T* LU, double* f) const;
   EcSystem& sys_;
   double rate_, safety_;
-  bool precise_stages_ = false;
+  bool precise_stages_ = false, increments_ = true;
   std::map<int, Coefficients> cache_;
   std::vector<double> a_, b_;
+  std::vector<float> da_, db_;  // increment form: d_{j-1}, d_{j-2}
+  double inc_t0_ = 0;           // increment form: the last take's t and F(Y_0) (rhs_of_last adds to it)
+  const double* inc_f0_ = nullptr;
 };
 
 /// RKL2 stepper: s stages, each one evaluation of F (one operator apply, i.e. one FFT pair for the linear kernel,
