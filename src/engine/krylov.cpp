@@ -1,4 +1,4 @@
-// Restarted right-preconditioned GMRES(m) (Arnoldi by fused classical Gram-Schmidt with reorthogonalization, Givens rotations), matrix-free, with a
+// Restarted right-preconditioned GMRES(m) (modified Gram-Schmidt Arnoldi, Givens rotations), matrix-free, with a
 // workspace that persists across solves.
 #include "horizon/engine/krylov.hpp"
 
@@ -23,64 +23,6 @@ void axpy(double a, const double* x, double* y, std::int64_t n, int th) {
   for (std::int64_t i = 0; i < n; ++i) y[i] += a * x[i];
 }
 
-// Cache blocks of the fused Gram-Schmidt passes: each block of w stays in L1 while the basis vectors stream past.
-constexpr std::int64_t kBlock = 1024;
-// Classical Gram-Schmidt repeats its projection when ||w'||^2 < kRefine ||w||^2 (severe cancellation).
-constexpr double kRefine = 1e-8;
-
-// h[j] = <V_j, w> for j < k and h[k] = <w, w>, in one pass over w (local sums; the caller reduces over ranks).
-void multi_dot(const std::vector<std::vector<double>>& V, int k, const double* w, double* h, std::int64_t n, int th) {
-  std::vector<const double*> v(static_cast<std::size_t>(k));
-  for (int j = 0; j < k; ++j) v[std::size_t(j)] = V[std::size_t(j)].data();
-  std::fill(h, h + k + 1, 0.0);
-  const std::int64_t nb = (n + kBlock - 1) / kBlock;
-#pragma omp parallel num_threads(th)
-  {
-    std::vector<double> s(std::size_t(k + 1), 0.0);
-#pragma omp for schedule(static)
-    for (std::int64_t b = 0; b < nb; ++b) {
-      const std::int64_t i0 = b * kBlock, i1 = std::min(n, i0 + kBlock);
-      for (int j = 0; j < k; ++j) {
-        const double* vj = v[std::size_t(j)];
-        double a = 0;
-#pragma omp simd reduction(+ : a)
-        for (std::int64_t i = i0; i < i1; ++i) a += vj[i] * w[i];
-        s[std::size_t(j)] += a;
-      }
-      double a = 0;
-#pragma omp simd reduction(+ : a)
-      for (std::int64_t i = i0; i < i1; ++i) a += w[i] * w[i];
-      s[std::size_t(k)] += a;
-    }
-#pragma omp critical
-    for (int j = 0; j <= k; ++j) h[j] += s[std::size_t(j)];
-  }
-}
-
-// w <- w - sum_{j < k} c[j] V_j in one pass; returns the local <w, w> after the update.
-double multi_subtract(const std::vector<std::vector<double>>& V, int k, const double* c, double* w, std::int64_t n,
-                      int th) {
-  std::vector<const double*> v(static_cast<std::size_t>(k));
-  for (int j = 0; j < k; ++j) v[std::size_t(j)] = V[std::size_t(j)].data();
-  const std::int64_t nb = (n + kBlock - 1) / kBlock;
-  double ww = 0;
-#pragma omp parallel for num_threads(th) schedule(static) reduction(+ : ww)
-  for (std::int64_t b = 0; b < nb; ++b) {
-    const std::int64_t i0 = b * kBlock, i1 = std::min(n, i0 + kBlock);
-    for (int j = 0; j < k; ++j) {
-      const double* vj = v[std::size_t(j)];
-      const double cj = c[j];
-#pragma omp simd
-      for (std::int64_t i = i0; i < i1; ++i) w[i] -= cj * vj[i];
-    }
-    double a = 0;
-#pragma omp simd reduction(+ : a)
-    for (std::int64_t i = i0; i < i1; ++i) a += w[i] * w[i];
-    ww += a;
-  }
-  return ww;
-}
-
 }  // namespace
 
 Gmres::Gmres(std::size_t n, const KrylovSettings& s, int threads, const Reduction& reduction)
@@ -91,7 +33,6 @@ Gmres::Gmres(std::size_t n, const KrylovSettings& s, int threads, const Reductio
   sn_.assign(m, 0.0);
   g_.assign(m + 1, 0.0);
   y_.assign(m, 0.0);
-  c_.assign(m + 1, 0.0);
 }
 
 double* Gmres::basis(std::size_t k) {
@@ -156,19 +97,12 @@ KrylovResult Gmres::solve(const LinearMap& A, const LinearMap& Minv, const doubl
       ++res.iterations;
       Minv(basis(std::size_t(k)), z);
       A(z, w);
-      // Classical Gram-Schmidt in two fused passes over the basis (modified Gram-Schmidt makes 2 (k + 1) separate
-      // ones), repeated once when the projection cancelled w to round-off level (||w'|| < 1e-4 ||w||; PETSc's
-      // default GMRES uses classical Gram-Schmidt without refinement).
-      double hn = 0;
-      for (int pass = 0; pass < 2; ++pass) {
-        multi_dot(V_, k + 1, w, c_.data(), n, th);
-        red_.sum(c_.data(), std::size_t(k + 2));
-        const double before = c_[std::size_t(k + 1)];
-        const double after = red_.sum(multi_subtract(V_, k + 1, c_.data(), w, n, th));
-        for (int i = 0; i <= k; ++i) h(i, k) = (pass ? h(i, k) : 0.0) + c_[std::size_t(i)];
-        hn = std::sqrt(std::max(after, 0.0));
-        if (!(after < kRefine * before)) break;
+      for (int i = 0; i <= k; ++i) {
+        const double* vi = V_[std::size_t(i)].data();
+        h(i, k) = dot(w, vi, n, th);
+        axpy(-h(i, k), vi, w, n, th);
       }
+      const double hn = std::sqrt(dot(w, w, n, th));
       h(k + 1, k) = hn;
       if (hn > 0 && k + 1 < m) {
         double* v = basis(std::size_t(k + 1));

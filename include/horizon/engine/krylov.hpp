@@ -30,8 +30,8 @@ class Gmres {
   /// n: local unknowns; the inner products sum over the ranks of `reduction` (identity serially).
   Gmres(std::size_t n, const KrylovSettings& s, int threads, const Reduction& reduction = serial_reduction());
   /// Solves A x = b by right-preconditioned GMRES, A M^{-1} y = b, x = M^{-1} y; x holds the initial guess on
-  /// entry and the solution on exit. A(in, out) and Minv(in, out) write n values to out. Arnoldi by classical
-  /// Gram-Schmidt in two fused passes, repeated once on severe cancellation, least squares by Givens rotations. The residual at entry and at every restart is the true one
+  /// entry and the solution on exit. A(in, out) and Minv(in, out) write n values to out. Arnoldi by modified
+  /// Gram-Schmidt, least squares by Givens rotations. The residual at entry and at every restart is the true one
   /// (one A apply); when the Arnoldi residual (which equals ||b - A x||_2 in exact arithmetic for right
   /// preconditioning) meets `tol` the solve returns it without a further A apply. Cost: one A + one Minv per
   /// iteration, one A at entry and per restart, one Minv per restart cycle, O(n k) vector work. b = 0 gives x = 0.
@@ -50,7 +50,7 @@ class Gmres {
   KrylovSettings s_;
   int th_;
   std::vector<std::vector<double>> V_;
-  std::vector<double> H_, cs_, sn_, g_, y_, c_, w_, z_;  // c_: one Gram-Schmidt pass's coefficients and norm
+  std::vector<double> H_, cs_, sn_, g_, y_, w_, z_;
   const Reduction& red_;
 };
 
