@@ -34,6 +34,8 @@ BDF=(time.integrator=bdf2 time.dt=0.05 time.rtol=5e-4 time.atol=5e-6)
 LIFT=(time.integrator=bdf2 time.dt=0.05 time.rtol=5e-3 time.atol=5e-5 time.lift=box)
 # The same with the steps free between the check times (output.times: steps land on them) and up to 0.5.
 LIFT_TIMES=(time.integrator=bdf2 time.dt=0.5 time.rtol=1.2e-2 time.atol=1.2e-4 time.lift=box "output.times=[0.05,0.1,0.2,0.5,1]")
+# The same with the root-mean-square error norm (time.error_norm: rms) at rtol 2.5e-3: fewer pairs at the same accuracy.
+LIFT_RMS=(time.integrator=bdf2 time.dt=0.5 time.rtol=2.5e-3 time.atol=2.5e-5 time.error_norm=rms time.lift=box "output.times=[0.05,0.1,0.2,0.5,1]")
 bdf_tol() { echo time.integrator=bdf2 time.dt=0.05 time.rtol="$1" time.atol="$($PY -c "print('%g' % ($1 / 100))")"; }
 mkdir -p "$OUT"
 {
@@ -73,6 +75,7 @@ for rep in $(seq "$REPEAT"); do
     run "run_bdf2-lift_float_t$th$s" "$H" "$th" "${LIFT[@]}" precision=float
     run "run_bdf2-lift-times_double_t$th$s" "$H" "$th" "${LIFT_TIMES[@]}"
     run "run_bdf2-lift-times_float_t$th$s" "$H" "$th" "${LIFT_TIMES[@]}" precision=float
+    run "run_bdf2-lift-times-rms_float_t$th$s" "$H" "$th" "${LIFT_RMS[@]}" precision=float
     [[ -z ${QUICK:-} ]] && run "run_rkl2_double_t$th$s" "$H" "$th" time.integrator=rkl2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
   done
 done
