@@ -149,8 +149,7 @@ const double* Rkl2Step::take_increments(const double* y0, const double* f0, doub
     }
   }
   for (int j = 2; j <= s; ++j) {
-    const double tp = j - 1 == s ? t + h : t + C.ct[std::size_t(j - 1)] * h;
-    sys_.apply_increment(tp, t);  // L_{j-1}: F(Y_{j-1}) - F(Y_0)
+    sys_.apply_increment(t + C.ct[std::size_t(j - 1)] * h, t);  // L_{j-1} = F(Y_{j-1}) - F(Y_0) at Y_{j-1}'s time
     const float* LU = sys_.applied_f();
     const double mu = C.mu[std::size_t(j)], nv = C.nu[std::size_t(j)];
     const double mtd = C.mt[std::size_t(j)] * h, ftd = (C.mt[std::size_t(j)] + C.gt[std::size_t(j)]) * h;

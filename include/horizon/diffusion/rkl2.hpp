@@ -34,8 +34,8 @@ class Rkl2Step {
   void set_precise_stages(bool on) { precise_stages_ = on; }
   /// Float stages of a linear EC system with data constant in time (EcSystem::increments()) carry and transform the
   /// increments d_j = Y_j - Y_0 (F(Y_j) = F(Y_0) + L(E_0 d_j + D(t_j) - D(t_0)): the float round-off is relative
-  /// to |d|, about h |F|, instead of |Y|, and a stage pass reads 3 float vectors and F(Y_0) instead of 4 double
-  /// ones). On by default; off: the stages carry Y_j (as with double stages).
+  /// to |d|, about h |F|, instead of |Y|, and a stage pass reads two float stage vectors, the float field and F(Y_0)
+  /// instead of four double vectors and the field). On by default; off: the stages carry Y_j (as with double stages).
   void set_increment_form(bool on) { increments_ = on; }
   /// Smallest stable stage count for a step h.
   int stages(double h) const { return rkl2_stages(rate_, h, safety_); }
