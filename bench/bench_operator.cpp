@@ -8,8 +8,8 @@
 #include "horizon/core/deck.hpp"
 #include "horizon/diffusion/box_lift.hpp"
 #include "horizon/diffusion/ec_system.hpp"
-#include "horizon/diffusion/rkl2.hpp"
 #include "horizon/diffusion/operator.hpp"
+#include "horizon/diffusion/rkl2.hpp"
 #include "horizon/diffusion/spec.hpp"
 #include "horizon/diffusion/stepper.hpp"
 #include "horizon/diffusion/system.hpp"
@@ -133,35 +133,48 @@ void BM_FftOperatorApply(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * g.nodes());
 }
 
-// The paper's 3D run (examples/diffusion-3d-cube-cutout at n^3) as issue 17's lifted BDF2 runs it: one EC
-// right-hand side evaluation (constraints + operator apply) with `precision: float` transforms and with double
-// ones, timed alternately inside each iteration so that both see the same machine; the state is the lifted v of a
-// smooth field (u = 1/2 + z/2 minus W at t = 0.05).
-void BM_EcApplyFloatVsDouble(benchmark::State& st) {
-  const std::string deck = HORIZON_SOURCE_DIR "/examples/diffusion-3d-cube-cutout/deck.yaml";
-  const std::string n = std::to_string(st.range(0));
-  const horizon::Deck d = horizon::Deck::load(
-      deck, {"discretization.cells=[" + n + "," + n + "," + n + "]", "reference=null", "precision=float",
-             "time.integrator=bdf2", "time.dt=0.05", "time.rtol=5e-3", "time.atol=5e-5", "time.lift=box",
-             "threads=" + std::to_string(st.range(1))});
-  const DiffusionSpec spec = read_spec(d.root());
-  DiffusionSystem sys(spec, horizon::engine::make_serial_decomposition(spec.grid), spec.threads);
-  EcSystem ec(sys);
-  BoxLift lift(spec, sys.domain().omega);
-  ec.set_lift(&lift);
-  std::vector<double> x(ec.size()), f(ec.size());
-  for (std::size_t q = 0; q < x.size(); ++q) {
-    const std::int64_t p = sys.domain().omega[q];
-    x[q] = 0.5 + 0.5 * sys.local().coord(2, p / sys.local().padded_x() / sys.local().cells[1]);
+// The paper's 3D run (examples/diffusion-3d-cube-cutout at n^3) as issue 17's lifted BDF2 runs it, float
+// transforms: the lifted EC system and its state x = v of a smooth field (u = 1/2 + z/2 minus W at t).
+struct LiftedCube {
+  horizon::Deck deck;
+  DiffusionSpec spec;
+  DiffusionSystem sys;
+  EcSystem ec;
+  BoxLift lift;
+  std::vector<double> x;
+  LiftedCube(std::int64_t cells, std::int64_t threads, double t)
+      : deck(load(cells, threads)), spec(read_spec(deck.root())),
+        sys(spec, horizon::engine::make_serial_decomposition(spec.grid), spec.threads), ec(sys),
+        lift(spec, sys.domain().omega), x(ec.size()) {
+    ec.set_lift(&lift);
+    for (std::size_t q = 0; q < x.size(); ++q) {
+      const std::int64_t p = sys.domain().omega[q];
+      x[q] = 0.5 + 0.5 * sys.local().coord(2, p / sys.local().padded_x() / sys.local().cells[1]);
+    }
+    ec.unlift(t, x.data());
   }
-  ec.unlift(0.05, x.data());
+  static horizon::Deck load(std::int64_t cells, std::int64_t threads) {
+    const std::string n = std::to_string(cells);
+    return horizon::Deck::load(
+        HORIZON_SOURCE_DIR "/examples/diffusion-3d-cube-cutout/deck.yaml",
+        {"discretization.cells=[" + n + "," + n + "," + n + "]", "reference=null", "precision=float",
+         "time.integrator=bdf2", "time.dt=0.05", "time.rtol=5e-3", "time.atol=5e-5", "time.lift=box",
+         "threads=" + std::to_string(threads)});
+  }
+};
+
+// One EC right-hand side evaluation (constraints + operator apply) of the lifted cube with `precision: float`
+// transforms and with double ones, timed alternately inside each iteration so that both see the same machine.
+void BM_EcApplyFloatVsDouble(benchmark::State& st) {
+  LiftedCube c(st.range(0), st.range(1), 0.05);
+  std::vector<double> f(c.ec.size());
   double tf = 0, td = 0;
   using clock = std::chrono::steady_clock;
   for (auto _ : st) {
     const auto t0 = clock::now();
-    ec.rhs(x.data(), 0.05, f.data(), false);
+    c.ec.rhs(c.x.data(), 0.05, f.data(), false);
     const auto t1 = clock::now();
-    ec.rhs(x.data(), 0.05, f.data(), true);
+    c.ec.rhs(c.x.data(), 0.05, f.data(), true);
     const auto t2 = clock::now();
     tf += std::chrono::duration<double>(t1 - t0).count();
     td += std::chrono::duration<double>(t2 - t1).count();
@@ -172,30 +185,15 @@ void BM_EcApplyFloatVsDouble(benchmark::State& st) {
   st.counters["double_over_float"] = td / tf;
 }
 
-// The same cube: one float RKL2 step of the lifted system (h = 5e-3, 14 stages: the explicit start of issue 17's
-// BDF2 runs) with the stages in the increment form (d_j = Y_j - Y_0 in float, Rkl2Step::set_increment_form) and
-// carrying Y_j in double, alternately inside each iteration.
+// One float RKL2 step of the lifted cube (h = 5e-3, 14 stages: the explicit start of issue 17's BDF2 runs) with the
+// stages in the increment form (d_j = Y_j - Y_0 in float, Rkl2Step::set_increment_form) and carrying Y_j in double,
+// alternately inside each iteration.
 void BM_Rkl2StepIncrementsVsStates(benchmark::State& st) {
-  const std::string deck = HORIZON_SOURCE_DIR "/examples/diffusion-3d-cube-cutout/deck.yaml";
-  const std::string n = std::to_string(st.range(0));
-  const horizon::Deck d = horizon::Deck::load(
-      deck, {"discretization.cells=[" + n + "," + n + "," + n + "]", "reference=null", "precision=float",
-             "time.integrator=bdf2", "time.dt=0.05", "time.rtol=5e-3", "time.atol=5e-5", "time.lift=box",
-             "threads=" + std::to_string(st.range(1))});
-  const DiffusionSpec spec = read_spec(d.root());
-  DiffusionSystem sys(spec, horizon::engine::make_serial_decomposition(spec.grid), spec.threads);
-  EcSystem ec(sys);
-  BoxLift lift(spec, sys.domain().omega);
-  ec.set_lift(&lift);
-  std::vector<double> x(ec.size()), f0(ec.size()), y(ec.size()), f1(ec.size());
-  for (std::size_t q = 0; q < x.size(); ++q) {
-    const std::int64_t p = sys.domain().omega[q];
-    x[q] = 0.5 + 0.5 * sys.local().coord(2, p / sys.local().padded_x() / sys.local().cells[1]);
-  }
   const double t = 0.05, h = 5e-3;
-  ec.unlift(t, x.data());
-  ec.rhs(x.data(), t, f0.data(), false);
-  Rkl2Step rk(ec, spec.time.rate, spec.time.safety);
+  LiftedCube c(st.range(0), st.range(1), t);
+  std::vector<double> f0(c.ec.size()), y(c.ec.size()), f1(c.ec.size());
+  c.ec.rhs(c.x.data(), t, f0.data(), false);
+  Rkl2Step rk(c.ec, c.spec.time.rate, c.spec.time.safety);
   const int s = rk.stages(h);
   double ti = 0, tp = 0;
   using clock = std::chrono::steady_clock;
@@ -203,7 +201,7 @@ void BM_Rkl2StepIncrementsVsStates(benchmark::State& st) {
     for (bool inc : {true, false}) {
       rk.set_increment_form(inc);
       const auto t0 = clock::now();
-      rk.take(x.data(), f0.data(), t, h, s, y.data());
+      rk.take(c.x.data(), f0.data(), t, h, s, y.data());
       rk.rhs_of_last(t + h, f1.data());
       (inc ? ti : tp) += std::chrono::duration<double>(clock::now() - t0).count();
       benchmark::DoNotOptimize(f1.data());

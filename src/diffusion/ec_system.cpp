@@ -130,7 +130,11 @@ void EcSystem::constrain_field(T* U, double t) {
     return;
   }
   sys_.constraints().apply_homogeneous(U);  // E_0: Gamma from the Omega values, no data; Lambda = 0
-  const double* W = lift_tables(t).w;
+  add_lift_terms(U, lift_tables(t).w, nullptr);
+}
+
+template <class T>
+void EcSystem::add_lift_terms(T* U, const double* W, const double* W0) const {
   const double* c = sys_.constraints().offsets().data();
   const std::int64_t n = std::int64_t(lg_.node.size());
   const std::int64_t *node = lg_.node.data(), *slot = lg_.slot.data(), *ptr = lg_.ptr.data();
@@ -138,8 +142,11 @@ void EcSystem::constrain_field(T* U, double t) {
   const double* coef = lg_.coef.data();
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::int64_t k = 0; k < n; ++k) {
-    double d = c[slot[k]];
-    for (std::int64_t q = ptr[k]; q < ptr[k + 1]; ++q) d += coef[q] * W[layer[q]];
+    double d = W0 ? 0.0 : c[slot[k]];
+    if (W0)
+      for (std::int64_t q = ptr[k]; q < ptr[k + 1]; ++q) d += coef[q] * (W[layer[q]] - W0[layer[q]]);
+    else
+      for (std::int64_t q = ptr[k]; q < ptr[k + 1]; ++q) d += coef[q] * W[layer[q]];
     U[node[k]] = T(double(U[node[k]]) + d);
   }
 }
@@ -152,19 +159,9 @@ bool EcSystem::increments() const {
 void EcSystem::apply_increment(double t, double t0) {
   float* U = Uf_.data();
   sys_.constraints().apply_homogeneous(U);  // E_0 d (the constant data cancel in the difference)
-  if (lift_ && t != t0) {  // D(t) - D(t0) = sum_q w_q (W(t) - W(t0))(layer of q) on the cutouts' Gamma nodes
+  if (lift_ && t != t0) {  // D(t) - D(t0) on the cutouts' Gamma nodes
     const double* W0 = lift_tables(t0).w;
-    const double* W1 = lift_tables(t).w;  // the other slot: W0 stays valid
-    const std::int64_t n = std::int64_t(lg_.node.size());
-    const std::int64_t *node = lg_.node.data(), *ptr = lg_.ptr.data();
-    const std::uint32_t* layer = lg_.layer.data();
-    const double* coef = lg_.coef.data();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-    for (std::int64_t k = 0; k < n; ++k) {
-      double d = 0;
-      for (std::int64_t q = ptr[k]; q < ptr[k + 1]; ++q) d += coef[q] * (W1[layer[q]] - W0[layer[q]]);
-      U[node[k]] = float(double(U[node[k]]) + d);
-    }
+    add_lift_terms(U, lift_tables(t).w, W0);  // the other table slot: W0 stays valid
   }
   sys_.apply(U, t);
   ++applies_;

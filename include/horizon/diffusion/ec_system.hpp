@@ -113,6 +113,10 @@ class EcSystem {
   // Gamma and Lambda of U for the constraints at the last constraints_at(t): E(x), or with a lift E_0(x) + D(t).
   template <class T>
   void constrain_field(T* U, double t);
+  // U += D on the cutouts' Gamma nodes for the lift table W: c_g + sum_q w_q W(layer of q) - W(layer of g), or with
+  // W0 the difference D(W) - D(W0) (the offsets cancel).
+  template <class T>
+  void add_lift_terms(T* U, const double* W, const double* W0) const;
   // Uf_ (its Omega values written) <- E (lifted: E_0 + D(t); homogeneous: E_0) of them, transformed in place.
   void transform_float(double t, bool homogeneous);
   void update_source(double t);          // r_ <- r(t) on Omega when it is not current
