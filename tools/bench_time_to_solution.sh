@@ -15,7 +15,8 @@
 # (rtol 5e-3, atol 5e-5) and lifted with output.times at the five check times and steps up to 0.5 (bdf2-lift-times:
 # rtol 1.2e-2, atol 1.2e-4, the best setting), double and float, and adaptive RKL2 (rtol 1e-3) per thread count; BDF2 at
 # rtol 2e-4, 1e-3, 2e-3 and lifted BDF2 with output.times at 4e-3, 2e-2 (double, float) with the last thread count for the curves.
-# BASE also runs the lifted float rows (0.05 grid and output.times) with the older binary.
+# BASE also runs the lifted float rows (0.05 grid and output.times) with the older binary. bdf2-lift-times-periodic: the
+# best setting with solver.preconditioner: periodic (the zero-extended preconditioner, the best before 2026-12-25).
 # About 5 minutes at 128^3 on the 2-core machine (plus 1 for the reference on the first run).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -75,6 +76,7 @@ for rep in $(seq "$REPEAT"); do
     run "run_bdf2-lift_float_t$th$s" "$H" "$th" "${LIFT[@]}" precision=float
     run "run_bdf2-lift-times_double_t$th$s" "$H" "$th" "${LIFT_TIMES[@]}"
     run "run_bdf2-lift-times_float_t$th$s" "$H" "$th" "${LIFT_TIMES[@]}" precision=float
+    run "run_bdf2-lift-times-periodic_float_t$th$s" "$H" "$th" "${LIFT_TIMES[@]}" precision=float solver.preconditioner=periodic
     run "run_bdf2-lift-times-rms_float_t$th$s" "$H" "$th" "${LIFT_RMS[@]}" precision=float
     [[ -z ${QUICK:-} ]] && run "run_rkl2_double_t$th$s" "$H" "$th" time.integrator=rkl2 time.dt=0.05 time.rtol=1e-3 time.atol=1e-5
   done

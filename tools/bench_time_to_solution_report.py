@@ -48,7 +48,8 @@ def main(out):
         parts = name[4:].split("_")  # run_<integrator>_<precision>_t<threads>[_r<rtol>]
         integ, prec, th = parts[0], parts[1], int(parts[2][1:])
         default = {"bdf2": "5e-4", "base-bdf2": "5e-4", "bdf2-lift": "5e-3", "base-bdf2-lift": "5e-3",
-                   "bdf2-lift-times": "1.2e-2", "base-bdf2-lift-times": "1.2e-2", "bdf2-lift-times-rms": "2.5e-3", "rkl2": "1e-3"}
+                   "bdf2-lift-times": "1.2e-2", "base-bdf2-lift-times": "1.2e-2", "bdf2-lift-times-rms": "2.5e-3",
+                   "bdf2-lift-times-periodic": "1.2e-2", "rkl2": "1e-3"}
         rtol = parts[3][1:] if len(parts) > 3 else default.get(integ, "—")
         t_end = float(a["t"][-1])
         err = probe_error(a, ra, t_end)
@@ -107,7 +108,7 @@ def main(out):
         rs.sort(key=lambda r: r["wall"])
         c = {"euler": "k", "bdf2": "C0", "bdf2-lift": "C1", "rkl2": "C2", "base-bdf2": "C3", "bdf2-lift-times": "C5",
              "base-bdf2-lift": "C6", "base-bdf2-lift-times": "C7",
-             "bdf2-lift-times-rms": "C8"}.get(integ, "C4")
+             "bdf2-lift-times-rms": "C8", "bdf2-lift-times-periodic": "C9"}.get(integ, "C4")
         ls = "-" if th == 2 else "--"
         ax.loglog([r["wall"] for r in rs], [r["err"] for r in rs], ls, marker="o" if prec == "double" else "s",
                   color=c, mfc=c if prec == "double" else "none", ms=7,

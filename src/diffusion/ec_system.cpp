@@ -343,7 +343,7 @@ std::vector<double> periodic_decay_rates(const DiffusionSystem& sys) {
 }
 
 PeriodicPreconditioner::PeriodicPreconditioner(DiffusionSystem& sys)
-    : sys_(sys), threads_(sys.threads()), nu_(sys.nu()), field_(sys) {
+    : sys_(sys), threads_(sys.threads()), nu_(sys.nu()), field_(sys), extend_(sys.spec().time.pc_extended) {
   if (sys.float_transforms()) {
     conv_f_ = make_serial_convolution<float>(sys.global(), threads_, sys.spec().planner, true);  // plans first
     buf_f_ = AlignedBufferF(sys.local().padded_size());
@@ -386,6 +386,7 @@ template <class T>
 void PeriodicPreconditioner::apply_on(T* b, engine::BasicConvolution<T>& conv, const T* mult, const double* v,
                                       double* z) {
   field_.load(v, b);
+  if (extend_) sys_.constrain_homogeneous(b);
   const std::int64_t off = sys_.offset();
   conv.convolve(b + off, b + off, mult);
   field_.store(b, z);

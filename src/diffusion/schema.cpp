@@ -139,6 +139,9 @@ const schema::Schema& diffusion_schema() {
       range(key("solver.tol", Type::number, "1e-08", "relative residual"), 0, 1, true, true),
       range(key("solver.max_iterations", Type::integer, "500", "total inner iterations per solve"), 1, 1e9),
       range(key("solver.restart", Type::integer, "40", "Krylov basis size"), 1, 10000),
+      choice("solver.preconditioner", {"extended", "periodic"}, "extended",
+             "the inverse of the periodic shifted operator (one FFT pair) applied to v on Omega extended to Gamma by the "
+             "constraints' homogeneous map (extended: mirror images, as the operator sees them) or by 0 (periodic)"),
       key("initial", Type::expression, "0", "u0(x, y, z)"),
       key("source", Type::expression, "", "r(x, y, z, t)"),
       key("exact", Type::expression, "", "the exact solution (enables errors)"),

@@ -396,6 +396,7 @@ void read_time(const DeckNode& root, DiffusionSpec& s) {
   t.krylov.tol = sol.number("tol");
   t.krylov.max_iterations = int(sol.integer("max_iterations"));
   t.krylov.restart = int(sol.integer("restart"));
+  t.pc_extended = sol.choice("preconditioner") == "extended";
   t.adaptive = tm.has("rtol") || tm.has("atol");
   if (t.adaptive) {
     if (!info.adaptive)

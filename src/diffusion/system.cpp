@@ -50,6 +50,16 @@ void DiffusionSystem::constrain(float* u) {
   constraints_->apply(u);
 }
 
+void DiffusionSystem::constrain_homogeneous(double* u) {
+  if (exchange_) exchange_->exchange(u);
+  constraints_->apply_homogeneous(u);
+}
+
+void DiffusionSystem::constrain_homogeneous(float* u) {
+  if (exchange_) throw RuntimeError("float constraints are serial only");
+  constraints_->apply_homogeneous(u);
+}
+
 void DiffusionSystem::sample(double* mu) const { sample_kernel_local(global(), owned(), spec_.kernel, mu); }
 
 std::unique_ptr<Convolution> DiffusionSystem::convolution(bool lean) const {

@@ -235,6 +235,35 @@ TEST(DiffusionTimeIntegrators, CubeGmresBoundedAndSteady) {
   EXPECT_LT(d, 1e-6);
 }
 
+// solver.preconditioner: the periodic inverse applied to v extended by the constraints' homogeneous map (extended,
+// the default) against v extended by 0 (periodic), 24^3 cube: the same solutions to the solver tolerance, and fewer
+// GMRES iterations for CN, backward Euler and the steady solve (the Neumann faces' mirror images are in the transform).
+TEST(DiffusionTimeIntegrators, ExtendedPreconditionerCutsIterations) {
+  struct Case {
+    std::vector<std::string> ov;
+    double agree;
+  };
+  const std::vector<Case> cases = {
+      {{"time.integrator=cn", "time.dt=0.02", "time.t_final=0.1", "solver.tol=1e-10"}, 1e-7},
+      {{"time.integrator=backward_euler", "time.dt=0.05", "time.t_final=0.1", "solver.tol=1e-10"}, 1e-7},
+      {{"time.mode=steady", "solver.tol=1e-11"}, 1e-7}};
+  for (const Case& c : cases) {
+    auto with = [&](const std::string& pc) {
+      std::vector<std::string> ov = c.ov;
+      ov.push_back("solver.preconditioner=" + pc);
+      return run_cube(ov);
+    };
+    const nlohmann::json e = with("extended"), p = with("periodic");
+    const long long ie = e["solver"]["krylov_iterations_total"].get<long long>();
+    const long long ip = p["solver"]["krylov_iterations_total"].get<long long>();
+    const double d = probe_diff(e, p);
+    std::printf("%-32s GMRES iterations extended %lld, periodic %lld; probes differ by %.2e\n", c.ov[0].c_str(), ie, ip,
+                d);
+    EXPECT_LT(d, c.agree) << c.ov[0];
+    EXPECT_LT(double(ie), 0.9 * double(ip)) << c.ov[0];
+  }
+}
+
 // precision: float through the EC system (24^3 cube): fixed-step RKL2 with every stage in float, and adaptive BDF2
 // (double explicit start, float GMRES solves) agree with double to far below the integrators' own time error, and
 // float adaptive BDF2 takes about the same steps and FFT pairs as double (the float noise does not reach its error
@@ -302,6 +331,11 @@ TEST(DiffusionTimeIntegrators, DeckErrors) {
   for (const char* i : {"cn", "backward_euler", "bdf2"})
     EXPECT_NE(err(deck1d(i, 0.1, 1.0) + "precision: float\n").find("not for cn, backward_euler, fixed-step bdf2"),
               std::string::npos) << i;
+  std::string pc = deck1d("cn", 0.1, 1.0);
+  pc.replace(pc.find("solver: {tol: 1e-12}"), 20, "solver: {tol: 1e-12, preconditioner: mirror}");
+  const std::string pe = err(pc);
+  EXPECT_NE(pe.find("solver.preconditioner"), std::string::npos) << pe;
+  EXPECT_NE(pe.find("extended"), std::string::npos) << pe;
 }
 
 // ---------------------------------------------------------------------------------------------------------------

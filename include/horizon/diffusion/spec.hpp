@@ -60,6 +60,9 @@ struct TimeSpec {
   int stages = 0;                    ///< rkl2: fixed stage count (0: smallest stable)
   int rational_degree = 8;           ///< exponential: degree n of the CF approximation of exp (2, 4, ..., 14)
   std::string lift = "none";         ///< bdf2: none | box (BoxLift: the exact solution of the box without cutouts)
+  /// solver.preconditioner: extended (the periodic inverse applied to v extended to Gamma by the homogeneous
+  /// constraints, E_0 v) or periodic (v extended by 0, the earlier preconditioner).
+  bool pc_extended = true;
   KrylovSettings krylov;
 };
 

@@ -52,6 +52,10 @@ class DiffusionSystem {
   void constrain(double* u, double* also = nullptr);
   /// The same on a float field (serial only: the float fused steps).
   void constrain(float* u);
+  /// The homogeneous constraint map E_0 on a local field: the halo exchange (MPI), then Gamma = W u (no data) and
+  /// Lambda = 0. Float: serial only.
+  void constrain_homogeneous(double* u);
+  void constrain_homogeneous(float* u);
   /// nu L U on local fields (eq. 30 / 34; the operator acts on the owned planes, LU's other entries untouched).
   void apply(const double* U, double* LU, double t);
   /// nu L U in place on a float field (float_transforms() only: the EC system's float field; padding undefined).
