@@ -184,11 +184,12 @@ std::vector<double> periodic_decay_rates(const DiffusionSystem& sys);
 /// restricted back to Omega, E v the extension of v: by the constraints' homogeneous map E_0 (solver.preconditioner:
 /// extended, the default: Gamma holds the mirror images of v that the operator J sees, Lambda = 0) or by 0 (periodic).
 /// The extension keeps the Neumann faces' images in the transform: GMRES iterations, 128^3 cube cutout, adaptive
-/// BDF2 with the lift 69 -> 49; 64^3 backward Euler 326 -> 260, steady solves 30 -> 21 (2D plate with holes). With a = 1, b = theta dt it is the
-/// inverse of (I - theta dt L_periodic), the preconditioner of the implicit steps; with a = 0, b = 1 it
-/// is the inverse of -L_periodic (steady solve), its k = 0 mode (symbol 0) replaced by the smallest
-/// nonzero |nu (beta^N - mu_hat_k)|. Cost: one r2c and one c2r of the periodic grid (the system's convolution;
-/// with `precision: float` float transforms on a float buffer, serial).
+/// BDF2 with the lift 69 -> 49; 64^3 backward Euler 326 -> 260, steady solves 30 -> 21 (2D plate with holes).
+/// With a = 1, b = theta dt it is the inverse of (I - theta dt L_periodic), the preconditioner of the implicit
+/// steps; with a = 0, b = 1 it is the inverse of -L_periodic (steady solve), its k = 0 mode (symbol 0) replaced by
+/// the smallest nonzero |nu (beta^N - mu_hat_k)|. Cost: one r2c and one c2r of the periodic grid (the system's
+/// convolution; with `precision: float` float transforms on a float buffer, serial), and with the extension one
+/// constraint pass (after the halo exchange, MPI).
 class PeriodicPreconditioner {
  public:
   explicit PeriodicPreconditioner(DiffusionSystem& sys);
