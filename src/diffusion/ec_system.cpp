@@ -300,13 +300,14 @@ void EcSystem::jacobian(const double* x, double* y) {
   gather(lu(), y);
 }
 
-OmegaField::OmegaField(const DiffusionSystem& sys)
+OmegaField::OmegaField(DiffusionSystem& sys)
     : sys_(sys), d_(sys.domain()), threads_(sys.threads()),
       covers_(sys.decomposition().name() == "serial" &&
-              std::int64_t(d_.omega.size() + d_.gamma.size() + d_.gap.size()) >= sys.local().nodes()) {}
+              std::int64_t(d_.omega.size() + d_.gamma.size() + d_.gap.size()) >= sys.local().nodes()),
+      extend_(sys.spec().time.pc_extended) {}
 
 template <class T>
-void OmegaField::load(const double* v, T* b) const {
+void OmegaField::load(const double* v, T* b) {
   if (covers_) {
     for (const std::vector<std::int64_t>* list : {&d_.gamma, &d_.gap}) {
       const std::int64_t n = std::int64_t(list->size());
@@ -321,6 +322,7 @@ void OmegaField::load(const double* v, T* b) const {
   const std::int64_t* om = d_.omega.data();
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::int64_t q = 0; q < n; ++q) b[om[q]] = T(v[q]);
+  if (extend_) sys_.constrain_homogeneous(b);
 }
 
 template <class T>
@@ -331,8 +333,8 @@ void OmegaField::store(const T* b, double* z) const {
   for (std::int64_t q = 0; q < n; ++q) z[q] = double(b[om[q]]);
 }
 
-template void OmegaField::load<double>(const double*, double*) const;
-template void OmegaField::load<float>(const double*, float*) const;
+template void OmegaField::load<double>(const double*, double*);
+template void OmegaField::load<float>(const double*, float*);
 template void OmegaField::store<double>(const double*, double*) const;
 template void OmegaField::store<float>(const float*, double*) const;
 
@@ -343,7 +345,7 @@ std::vector<double> periodic_decay_rates(const DiffusionSystem& sys) {
 }
 
 PeriodicPreconditioner::PeriodicPreconditioner(DiffusionSystem& sys)
-    : sys_(sys), threads_(sys.threads()), nu_(sys.nu()), field_(sys), extend_(sys.spec().time.pc_extended) {
+    : sys_(sys), threads_(sys.threads()), nu_(sys.nu()), field_(sys) {
   if (sys.float_transforms()) {
     conv_f_ = make_serial_convolution<float>(sys.global(), threads_, sys.spec().planner, true);  // plans first
     buf_f_ = AlignedBufferF(sys.local().padded_size());
@@ -386,7 +388,6 @@ template <class T>
 void PeriodicPreconditioner::apply_on(T* b, engine::BasicConvolution<T>& conv, const T* mult, const double* v,
                                       double* z) {
   field_.load(v, b);
-  if (extend_) sys_.constrain_homogeneous(b);
   const std::int64_t off = sys_.offset();
   conv.convolve(b + off, b + off, mult);
   field_.store(b, z);

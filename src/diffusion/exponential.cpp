@@ -26,14 +26,13 @@ using cplx = std::complex<double>;
 // Inverse of the periodic operator h L_periodic - w on a pair (x, y) = Re, Im of a complex Omega vector, in the
 // real block form M = [[s - a, b], [-b, s - a]], s_k = -h nu (beta - mu_hat_k), w = a + ib:
 //   M^{-1} = [[s - a, -b], [b, s - a]] / ((s - a)^2 + b^2),
-// the inputs extended as PeriodicPreconditioner's (solver.preconditioner) and the outputs restricted to Omega.
+// the inputs extended by OmegaField (solver.preconditioner) and the outputs restricted to Omega.
 // Cost: two r2c, two c2r.
 class ComplexShiftPreconditioner {
  public:
   explicit ComplexShiftPreconditioner(DiffusionSystem& sys)
       : sys_(sys), threads_(sys.threads()), conv_(sys.convolution(true)), field_(sys),
-        in_place_(sys.decomposition().name() == "serial"), extend_(sys.spec().time.pc_extended),
-        dk_(periodic_decay_rates(sys)) {
+        in_place_(sys.decomposition().name() == "serial"), dk_(periodic_decay_rates(sys)) {
     const std::int64_t ns = conv_->spectrum_values();
     sx_ = AlignedBuffer(ns);
     sy_ = AlignedBuffer(ns);
@@ -75,7 +74,6 @@ class ComplexShiftPreconditioner {
   void load(const double* v, AlignedBuffer& s, AlignedBuffer& f) {
     double* b = in_place_ ? s.data() : f.data();
     field_.load(v, b);
-    if (extend_) sys_.constrain_homogeneous(b);  // solver.preconditioner: extended (PeriodicPreconditioner)
     conv_->forward(b + sys_.offset(), s.data());
   }
   void store(AlignedBuffer& s, AlignedBuffer& f, double* z) {
@@ -89,7 +87,6 @@ class ComplexShiftPreconditioner {
   std::unique_ptr<Convolution> conv_;
   OmegaField field_;
   bool in_place_;           // serial: the spectrum arrays double as the real arrays (offset 0)
-  bool extend_;             // solver.preconditioner: extended
   std::vector<double> dk_;  // periodic_decay_rates
   AlignedBuffer sx_, sy_, fx_, fy_;
   double h_ = 0;

@@ -157,24 +157,27 @@ class EcSystem {
   } lg_;
 };
 
-/// Omega vectors as padded fields extended by 0, the input of the periodic preconditioners' transforms, and back.
+/// Omega vectors as padded fields, the input of the periodic preconditioners' transforms, and back. The extension
+/// beyond Omega is the deck's solver.preconditioner: extended, Gamma = E_0 v (the constraints' homogeneous map, after
+/// the halo exchange under MPI) and 0 elsewhere; periodic, 0 on every other node.
 class OmegaField {
  public:
-  explicit OmegaField(const DiffusionSystem& sys);
-  /// b (padded, local()) <- v on Omega, 0 on every other node. Serial, where Omega, Gamma and Lambda cover every real
-  /// node and the r2c reads no padding column, only Gamma and Lambda are zeroed (a transform in place left other
-  /// values there): 24 % of the nodes on the cube instead of a fill of the whole padded array.
+  explicit OmegaField(DiffusionSystem& sys);
+  /// b (padded, local()) <- v on Omega, extended as above. Serial, where Omega, Gamma and Lambda cover every real
+  /// node and the r2c reads no padding column, only Gamma and Lambda are zeroed first (a transform in place left
+  /// other values there): 24 % of the nodes on the cube instead of a fill of the whole padded array.
   template <class T>
-  void load(const double* v, T* b) const;
+  void load(const double* v, T* b);
   /// z <- b on Omega.
   template <class T>
   void store(const T* b, double* z) const;
 
  private:
-  const DiffusionSystem& sys_;
+  DiffusionSystem& sys_;
   const Domain& d_;
   int threads_;
   bool covers_;
+  bool extend_;  // solver.preconditioner: extended
 };
 
 /// nu (beta^N - mu_hat_k) >= 0 per mode of the system's symbol (minus the periodic operator's eigenvalues, 1/time).
@@ -205,7 +208,6 @@ class PeriodicPreconditioner {
   OmegaField field_;
   std::vector<double> mult_, dk_;
   double dmin_ = 0;
-  bool extend_ = true;  // solver.preconditioner: extended
   AlignedBuffer buf_;
   std::unique_ptr<Convolution> conv_;
   // precision: float: the same transforms in fftwf on a float buffer (a preconditioner needs no more).
