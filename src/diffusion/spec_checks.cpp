@@ -9,6 +9,7 @@
 #include <functional>
 #include <numbers>
 
+#include "horizon/core/limits.hpp"
 #include "horizon/core/text.hpp"
 #include "horizon/diffusion/preflight.hpp"
 #include "horizon/diffusion/stepper.hpp"
@@ -42,14 +43,15 @@ struct Bad {
 };
 
 // The first visited node p (in storage order) with where(p) where e(p, u(p), t) is not finite (u = u0 when `u0` is
-// given, else 0).
+// given, else 0), on at most the run's `threads` (capped to the CPUs), OpenMP's default team (--threads) and 8 threads:
+// a run on one thread starts no OpenMP worker.
 Bad first_nonfinite(const Expression& e, const Grid& g, const std::function<bool(const Point&)>& where, double t,
-                    const Expression* u0, double delta, double nu) {
+                    const Expression* u0, double delta, double nu, int run_threads) {
   const auto st = strides(g);
   const std::int64_t nl = (g.cells[2] + st[2] - 1) / st[2];
   Bad bad;
   std::int64_t best = -1;
-  const int threads = std::max(1, std::min(omp_get_max_threads(), 8));
+  const int threads = std::max(1, std::min({capped_threads(run_threads), omp_get_max_threads(), 8}));
   std::vector<Expression> copies(std::size_t(threads), e), ucopies;
   if (u0) ucopies.assign(std::size_t(threads), *u0);
 #pragma omp parallel for num_threads(threads) schedule(dynamic)
@@ -217,7 +219,7 @@ void check_expressions(const DeckNode& root, const DiffusionSpec& s) {
                       const std::function<bool(const Point&)>& where, const Expression* u0) {
     const bool td = !e.independent_of("t");
     for (double t : td ? std::vector<double>{0.0, T} : std::vector<double>{0.0}) {
-      Bad b = first_nonfinite(e, g, where, t, u0, s.delta, s.nu);
+      Bad b = first_nonfinite(e, g, where, t, u0, s.delta, s.nu, s.threads);
       if (b.found) refuse(node, key, b, dim, t, e.text(), td);
     }
   };
@@ -244,7 +246,7 @@ void check_expressions(const DeckNode& root, const DiffusionSpec& s) {
     Bad b;
     const bool td = !f.value.independent_of("t");
     for (double t : td ? std::vector<double>{0.0, T} : std::vector<double>{0.0})
-      if ((b = first_nonfinite(f.value, plane, on_face, t, nullptr, s.delta, s.nu)).found)
+      if ((b = first_nonfinite(f.value, plane, on_face, t, nullptr, s.delta, s.nu, s.threads)).found)
         refuse(bnd.child(f.name), "value", b, dim, t, f.value.text(), td);
   }
   const DeckNode dom = root.child("domain");
@@ -267,7 +269,7 @@ void check_expressions(const DeckNode& root, const DiffusionSpec& s) {
       };
       const bool td = !f.value.independent_of("t");
       for (double t : td ? std::vector<double>{0.0, T} : std::vector<double>{0.0}) {
-        Bad b = first_nonfinite(f.value, plane, on_face, t, nullptr, s.delta, s.nu);
+        Bad b = first_nonfinite(f.value, plane, on_face, t, nullptr, s.delta, s.nu, s.threads);
         if (b.found) refuse(cb.child("boundary").child(f.name), "value", b, dim, t, f.value.text(), td);
       }
     }

@@ -1,11 +1,13 @@
 // The driver shared by the CLI, the tests and the Python API: deck -> problem -> output directory -> run -> summary.json.
 #include <fmt/format.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
 #include "horizon/core/errors.hpp"
+#include "horizon/core/limits.hpp"
 #include "horizon/core/output.hpp"
 #include "horizon/core/parallel.hpp"
 #include "horizon/core/preflight.hpp"
@@ -151,6 +153,9 @@ nlohmann::json run_deck(const RunRequest& r, int& exit_code) {
   signals::Guard guard;  // SIGINT/SIGTERM set a flag from here on: setup, planning and the time loop answer it
   check_request(r);
   Deck deck = load_deck(r);
+  // --threads is also OpenMP's default team from here on, so that setup passes (the deck's expression checks) start
+  // no more workers than the run uses: an idle worker spinning in libgomp's wait takes a core from the run.
+  if (r.options.threads > 0) omp_set_num_threads(capped_threads(r.options.threads));
   auto problem = make_problem(deck);  // validates everything (memory preflight included) before anything is written
   if (r.options.restart && !problem->restartable())
     throw InputError(fmt::format("--restart {}: the {} problem has no restart (it is solved in one go and writes no "

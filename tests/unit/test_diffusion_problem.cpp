@@ -8,6 +8,7 @@
 
 #include "horizon/core/deck.hpp"
 #include "horizon/core/errors.hpp"
+#include "horizon/core/limits.hpp"
 #include "horizon/core/output.hpp"
 #include "horizon/core/problem.hpp"
 #include "horizon/registry/registry.hpp"
@@ -183,4 +184,26 @@ TEST(DiffusionOutput, StepsLandOnOutputTimes) {
     const std::string e = error_of(d);
     EXPECT_NE(e.find("output.times"), std::string::npos) << bad << ": " << e;
   }
+}
+
+// --threads 1: the run, its setup included (the expression checks evaluate the deck's expressions on the grid in
+// parallel), starts no OpenMP worker; an idle worker spinning in libgomp's wait would take the second core.
+TEST(DiffusionThreads, OneThreadRunStartsNoWorker) {
+  if (horizon::available_cpus() < 2) GTEST_SKIP() << "one CPU: every run has one thread";
+  auto tasks = [] {
+    return std::distance(std::filesystem::directory_iterator("/proc/self/task"), std::filesystem::directory_iterator{});
+  };
+  const auto before = tasks();
+  horizon::registry::RunRequest r;
+  r.deck_text = deck_1d();
+  r.deck_file = "<deck>";
+  r.out = horizon::testing::hz("one_thread");
+  r.force = true;
+  r.options.quiet = true;
+  r.options.threads = 1;
+  int code = -1;
+  const auto s = horizon::registry::run_deck(r, code);
+  EXPECT_EQ(code, 0);
+  EXPECT_EQ(s["threads"].get<int>(), 1);
+  EXPECT_EQ(tasks(), before) << "threads in this process before the run: " << before;
 }
