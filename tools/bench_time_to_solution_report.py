@@ -38,6 +38,10 @@ def probe_error(a, ra, t_end=1.0):
 
 def main(out):
     rs, ra = load(os.path.join(out, "ref"))
+    # quarter rows: their own reference (the same nodes; its probes equal the full reference's to round-off, its
+    # mean_u is over the quarter's Omega nodes)
+    qref = os.path.join(out, "ref-quarter")
+    qs, qa = load(qref) if completed(qref) else (rs, ra)
     exact = completed(os.path.join(out, "exact"))
     es, ea = load(os.path.join(out, "exact")) if exact else (None, None)
     rows = []
@@ -49,10 +53,12 @@ def main(out):
         integ, prec, th = parts[0], parts[1], int(parts[2][1:])
         default = {"bdf2": "5e-4", "base-bdf2": "5e-4", "bdf2-lift": "5e-3", "base-bdf2-lift": "5e-3",
                    "bdf2-lift-times": "1.2e-2", "base-bdf2-lift-times": "1.2e-2", "bdf2-lift-times-rms": "2.5e-3",
-                   "bdf2-lift-times-periodic": "1.2e-2", "rkl2": "1e-3"}
+                   "bdf2-lift-times-periodic": "1.2e-2", "rkl2": "1e-3", "base-bdf2-lift-times-passive": "1.2e-2",
+                   "quarter-lift-times": "8e-3", "quarter-lift-times-rms": "2.5e-3", "quarter-lift-times-nowisdom": "8e-3"}
         rtol = parts[3][1:] if len(parts) > 3 else default.get(integ, "—")
         t_end = float(a["t"][-1])
-        err = probe_error(a, ra, t_end)
+        quarter = integ.startswith("quarter")
+        err = probe_error(a, qa if quarter else ra, t_end)
         err_exact = probe_error(a, ea, t_end) if exact else None
         sol = s.get("solver", {})
         pairs = s.get("operator_applies", s["steps"]) + sol.get("krylov_iterations_total", 0) + sol.get("linear_solves", 0)
@@ -61,7 +67,7 @@ def main(out):
         if extrap:  # Euler to EULER_T: wall and pairs extrapolated in steps to t = 1
             f = 1.0 / t_end
             wall, pairs = wall * f, int(round(pairs * f))
-        dmean = None if extrap else abs(s["mean_u"] - rs["mean_u"])
+        dmean = None if extrap else abs(s["mean_u"] - (qs if quarter else rs)["mean_u"])
         dbl = s.get("step_cost", {}).get("operator_applies_double")
         reps = sorted(json.load(open(os.path.join(out, n, "summary.json")))["wall_seconds"]
                       for n in os.listdir(out) if n.startswith(name + "@") and completed(os.path.join(out, n)))
@@ -105,17 +111,18 @@ def main(out):
     for r in rows:
         series.setdefault((r["integ"], r["prec"], r["th"]), []).append(r)
     for (integ, prec, th), rs in sorted(series.items()):
-        rs.sort(key=lambda r: r["wall"])
+        rs.sort(key=lambda r: r["proc"] or r["wall"])
         c = {"euler": "k", "bdf2": "C0", "bdf2-lift": "C1", "rkl2": "C2", "base-bdf2": "C3", "bdf2-lift-times": "C5",
              "base-bdf2-lift": "C6", "base-bdf2-lift-times": "C7",
-             "bdf2-lift-times-rms": "C8", "bdf2-lift-times-periodic": "C9"}.get(integ, "C4")
+             "bdf2-lift-times-rms": "C8", "bdf2-lift-times-periodic": "C9", "quarter-lift-times": "m",
+             "quarter-lift-times-rms": "y", "quarter-lift-times-nowisdom": "c", "base-bdf2-lift-times-passive": "olive"}.get(integ, "C4")
         ls = "-" if th == 2 else "--"
-        ax.loglog([r["wall"] for r in rs], [r["err"] for r in rs], ls, marker="o" if prec == "double" else "s",
+        ax.loglog([r["proc"] or r["wall"] for r in rs], [r["err"] for r in rs], ls, marker="o" if prec == "double" else "s",
                   color=c, mfc=c if prec == "double" else "none", ms=7,
                   label=f"{integ.replace('base-', 'base ')} {prec}, {th} thread{'s' if th > 1 else ''}")
     ax.axhline(GOAL_PROBE, ls=":", color="gray")
     ax.axvline(3.0, ls=":", color="gray")
-    ax.set_xlabel("wall time, s (time loop)")
+    ax.set_xlabel("wall time, s (the whole `horizon run`; Euler: its time loop, extrapolated)")
     ax.set_ylabel("max probe difference vs RKL2 dt 1e-3")
     ax.set_title("3D cube 128³, t = 0 → 1 (dotted: issue 17's 3e-4 and 3 s)", fontsize=9)
     ax.legend(fontsize=7)

@@ -260,6 +260,12 @@ std::int64_t BoxLift::box_layer(std::int64_t padded) const {
   return ijk[axis_] - first_;
 }
 
+std::int64_t BoxLift::axis_layer(std::int64_t padded) const {
+  const std::int64_t ijk[3] = {padded % px_, (padded / px_) % ny_, padded / px_ / ny_};
+  const auto& r = box_[std::size_t(axis_)];
+  return ijk[axis_] < r[0] || ijk[axis_] > r[1] ? -1 : ijk[axis_] - first_;
+}
+
 void BoxLift::tables(double t, double* w, double* wdot) const {
   std::vector<double> o(static_cast<std::size_t>(m_)), od(static_cast<std::size_t>(m_));
   const double ect = std::exp(c_ * t);

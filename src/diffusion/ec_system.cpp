@@ -103,8 +103,11 @@ void EcSystem::set_lift(const BoxLift* lift) {
   const std::vector<std::int64_t>& gm = c.gamma_nodes();
   lg_.ptr.push_back(0);
   for (std::size_t k = 0; k < gm.size(); ++k) {
-    const std::int64_t own = lift->box_layer(gm[k]);
-    if (own < 0) continue;  // a Gamma node of the box itself: E(W) = W_B there, D = 0
+    // Beyond B only across faces of the other axes (zero-flux), W_B is W of the node's own layer on the axis; a
+    // node beyond B along the axis is a Gamma node of the box itself: E(W) = W_B there, D = 0.
+    const bool inside = lift->box_layer(gm[k]) >= 0;
+    const std::int64_t own = lift->axis_layer(gm[k]);
+    if (own < 0) continue;
     std::map<std::int64_t, double> terms;  // D_g = c_g + sum_q w_q W(layer of q) - W(own layer), by layer
     terms[own] -= 1.0;
     for (std::int64_t q = f.ptr[k]; q < f.ptr[k + 1]; ++q) {
@@ -112,6 +115,9 @@ void EcSystem::set_lift(const BoxLift* lift) {
       if (r < 0) throw std::logic_error("EcSystem::set_lift: a cutout's Gamma node reads a node outside the box");
       terms[r] += f.w[std::size_t(q)];
     }
+    // Outside B the box's own mirror gives D = 0 (its one term is the own layer; a node across a symmetry plane
+    // inside a cutout crossing it reads the cutout's mirror layer instead and keeps its D).
+    if (!inside && std::all_of(terms.begin(), terms.end(), [](const auto& e) { return e.second == 0.0; })) continue;
     lg_.node.push_back(gm[k]);
     lg_.slot.push_back(std::int64_t(k));
     for (const auto& [r, w] : terms)

@@ -118,19 +118,53 @@ void check_cutout_geometry(const DeckNode& c, int dim, std::size_t index, const 
     }
   }
   const DomainSpec& d = s.domain;
-  bool outside = false, crosses = false;
-  std::string face;
+  bool outside = false;
   for (int a = 0; a < dim; ++a) {
     const double tol = 1e-9 * s.grid.spacing[a];
     if (hi[a] <= d.omega_lo[a] + tol || lo[a] >= d.omega_hi[a] - tol) outside = true;
-    if (lo[a] < d.omega_lo[a] - tol) crosses = true, face = fmt::format("{}-", kAxes[a]);
-    if (hi[a] > d.omega_hi[a] + tol) crosses = true, face = fmt::format("{}+", kAxes[a]);
   }
   if (outside)
     c.fail(fmt::format("cutout {} lies entirely outside the Omega box: it removes nothing (move it or delete it)", index));
-  if (crosses)
-    c.fail(fmt::format("cutout {} crosses the face {} of the Omega box: cutouts must lie inside Omega (to cut Omega's "
-                       "edge, make the Omega box smaller)", index, face));
+  for (int a = 0; a < dim; ++a)
+    for (int sgn : {-1, +1}) {
+      const double tol = 1e-9 * s.grid.spacing[a];
+      const double b = sgn < 0 ? d.omega_lo[a] : d.omega_hi[a];
+      if (!(sgn < 0 ? lo[a] < b - tol : hi[a] > b + tol)) continue;
+      const std::string face = fmt::format("{}{}", kAxes[a], sgn < 0 ? '-' : '+');
+      std::string why;
+      const Face* f = nullptr;
+      for (const Face& o : s.boundary.outer)
+        if (o.axis == a && o.sign == sgn) f = &o;
+      if (!f || f->type != BcType::neumann || !is_zero_constant(f->value))
+        why = fmt::format("boundary.{} is not a zero-flux Neumann face", face);
+      else if (!symmetry_plane_on_nodes(s.grid, *f))
+        why = fmt::format("the face {} at {} lies neither on a node layer nor midway between two (the mirror would "
+                          "not map nodes to nodes)", face, b);
+      else if (std::abs(lo[a] + hi[a] - 2 * b) > 1e-9 * s.grid.spacing[a] * 1e3)
+        why = fmt::format("the cutout is not symmetric about the face {} (it spans [{}, {}] on that axis)", face, lo[a],
+                          hi[a]);
+      if (!why.empty())
+        c.fail(fmt::format("cutout {} crosses the face {} of the Omega box: cutouts must lie inside Omega, except across "
+                           "a symmetry plane (a zero-flux Neumann face on or midway between node layers, the cutout "
+                           "symmetric about it); here {} (to cut Omega's edge, make the Omega box smaller)",
+                           index, face, why));
+    }
+}
+
+// Does e depend on no variable and evaluate to 0?
+bool is_zero_constant(const Expression& e) {
+  for (const std::string& v : e.variables())
+    if (!e.independent_of(v)) return false;
+  std::vector<double> zero(e.variables().size(), 0.0);
+  return e(zero.data()) == 0.0;
+}
+
+// Is face f a plane about which the nearest mirror maps nodes onto nodes exactly: on a node layer (whole-sample) or
+// midway between two (half-sample)?
+bool symmetry_plane_on_nodes(const Grid& g, const Face& f) {
+  const double q = (f.position - g.lo[f.axis]) / g.spacing[f.axis];
+  const double twice = 2 * q;
+  return std::abs(twice - std::round(twice)) < 1e-9 * std::max(1.0, std::abs(twice));
 }
 
 double normalization_constant(KernelType type, const std::string& normalize, const Grid& g, double delta,

@@ -9,8 +9,13 @@
 
 namespace horizon::diffusion {
 
-/// A cutout must lie inside the Omega box (not cross or leave it) and have a positive size.
+/// A cutout must lie inside the Omega box (not leave it; cross a face only where the face is a symmetry plane: zero-flux
+/// Neumann, on or midway between node layers, the cutout symmetric about it). Needs s.boundary.outer read.
 void check_cutout_geometry(const DeckNode& c, int dim, std::size_t index, const Shape& sh, const DiffusionSpec& s);
+/// Is the face on a node layer or midway between two, so that the nearest mirror maps nodes onto nodes exactly?
+bool symmetry_plane_on_nodes(const Grid& g, const Face& f);
+/// Does e depend on no variable and evaluate to 0?
+bool is_zero_constant(const Expression& e);
 /// The kernel constant c of kernel.normalize (continuum: from the continuum second moment; discrete: from the grid's).
 double normalization_constant(KernelType type, const std::string& normalize, const Grid& g, double delta, const DeckNode& k);
 /// The spectral-radius bound of the semi-discrete operator; an input error (at diffusivity or nonlinear.f) when it is

@@ -132,7 +132,7 @@ void read_grid(const DeckNode& root, DiffusionSpec& s) {
 }
 
 // One cutout's shape and its face conditions (or volume constraint).
-void read_cutout(const DeckNode& c, int dim, std::size_t index, DiffusionSpec& s) {
+void read_cutout(const DeckNode& c, int dim, DiffusionSpec& s) {
   Shape sh;
   const std::string shape = c.choice("shape", {"box", "sphere", "cylinder"});
   std::vector<Face> faces;
@@ -194,10 +194,15 @@ void read_cutout(const DeckNode& c, int dim, std::size_t index, DiffusionSpec& s
       faces.push_back(std::move(f));
     }
   }
-  check_cutout_geometry(c, dim, index, sh, s);
   s.domain.cutouts.push_back(sh);
   s.boundary.cutout_faces.push_back(std::move(faces));
   s.boundary.cutout_volume.push_back(std::move(cut_volume));
+}
+
+// Every cutout inside the Omega box, or across a symmetry plane of it (check_cutout_geometry), once the faces are read.
+void check_cutouts(const DeckNode& dom, const DiffusionSpec& s) {
+  for (std::size_t c = 0; c < s.domain.cutouts.size(); ++c)
+    check_cutout_geometry(dom.child("cutouts").at(c), s.grid.dim, c, s.domain.cutouts[c], s);
 }
 
 // boundary.*: the volume constraint, or the faces of the Omega box; then every cutout's conditions complete.
@@ -211,7 +216,7 @@ void read_boundary(const DeckNode& root, DiffusionSpec& s) {
   DeckNode dom = root.child("domain");
   if (auto cuts = dom.optional_child("cutouts")) {
     if (!cuts->is_sequence()) cuts->fail("expected a list of shapes");
-    for (std::size_t i = 0; i < cuts->size(); ++i) read_cutout(cuts->at(i), dim, i, s);
+    for (std::size_t i = 0; i < cuts->size(); ++i) read_cutout(cuts->at(i), dim, s);
   }
   DeckNode bnd = root.child("boundary");
   if (!bnd.is_map()) bnd.fail("expected a map: volume: EXPR, or face conditions x-, x+, ...");
@@ -230,6 +235,7 @@ void read_boundary(const DeckNode& root, DiffusionSpec& s) {
       if (!s.boundary.cutout_faces[c].empty() || s.boundary.cutout_volume[c])
         dom.fail_at("cutouts", "cutout conditions cannot be combined with boundary.volume (which already covers all of "
                                "Gamma, the cutouts' nodes included)");
+    check_cutouts(dom, s);
     return;
   }
   for (const auto& key : bnd.keys()) {
@@ -247,6 +253,7 @@ void read_boundary(const DeckNode& root, DiffusionSpec& s) {
     f.sign = lo ? -1 : +1;
     s.boundary.outer.push_back(std::move(f));
   }
+  check_cutouts(dom, s);
   for (std::size_t c = 0; c < s.domain.cutouts.size(); ++c) {
     const Shape& sh = s.domain.cutouts[c];
     const std::size_t need = sh.type == Shape::Type::box ? std::size_t(2 * dim) : sh.type == Shape::Type::cylinder ? 2 : 0;

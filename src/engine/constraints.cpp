@@ -177,41 +177,53 @@ Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, B
         }
       }
     }
+    // The faces of the first cutout (with face conditions) holding q nearest to q; faces at the same distance
+    // (within 1e-9 of the spacing) are tied, and the node takes the average of their mirror expansions, so that
+    // symmetric geometry gives symmetric maps. `also`: the cutout must hold this point too.
+    auto nearest_cutout_faces = [&](const std::array<double, 3>& q, const std::array<double, 3>* also) {
+      std::vector<int> out;
+      for (std::size_t c = 0; c < ds.cutouts.size() && out.empty(); ++c) {
+        if (cut_volume[c] >= 0 || !ds.cutouts[c].contains(q, g.dim) || (also && !ds.cutouts[c].contains(*also, g.dim)))
+          continue;
+        double best = 1e300;
+        for (const Face& f : spec_.cutout_faces[c]) {
+          const double dd = f.sign * (q[f.axis] - f.position);
+          if (dd > 0) best = std::min(best, dd);
+        }
+        for (std::size_t fi = 0; fi < spec_.cutout_faces[c].size(); ++fi) {
+          const Face& f = spec_.cutout_faces[c][fi];
+          const double dd = f.sign * (q[f.axis] - f.position);
+          if (dd > 0 && dd <= best + 1e-9 * g.spacing[f.axis]) out.push_back(cut_base[c] + int(fi));
+        }
+      }
+      return out;
+    };
     if (crossed.empty()) {
       for (std::size_t c = 0; c < ds.cutouts.size(); ++c)
         if (cut_volume[c] >= 0 && ds.cutouts[c].contains(p, g.dim)) {  // u = g(p, t): no Omega terms
           emit(std::vector<Term>{}, std::vector<Builder::D>{{cut_volume[c], p, 1.0}});
           return;
         }
-      for (std::size_t c = 0; c < ds.cutouts.size() && crossed.empty() && tied.empty(); ++c) {
-        if (!ds.cutouts[c].contains(p, g.dim)) continue;
-        // The nearest of the cutout's faces; faces at the same distance (within 1e-9 of the spacing) are tied, and
-        // the node takes the average of their mirror expansions, so that symmetric geometry gives symmetric maps.
-        double best = 1e300;
-        for (const Face& f : spec_.cutout_faces[c]) {
-          const double dd = f.sign * (p[f.axis] - f.position);
-          if (dd > 0) best = std::min(best, dd);
-        }
-        for (std::size_t fi = 0; fi < spec_.cutout_faces[c].size(); ++fi) {
-          const Face& f = spec_.cutout_faces[c][fi];
-          const double dd = f.sign * (p[f.axis] - f.position);
-          if (dd > 0 && dd <= best + 1e-9 * g.spacing[f.axis]) {
-            const int id = cut_base[c] + int(fi);
-            tied.push_back(id);
-          }
-        }
-      }
-      if (tied.size() == 1) {
-        crossed.push_back(&faces_[std::size_t(tied[0])]);
-        ids.push_back(tied[0]);
-        tied.clear();
-      }
+      tied = nearest_cutout_faces(p, nullptr);
+    } else if (!spec_.cutout_faces.empty()) {
+      // Beyond a symmetry plane that a cutout crosses (the reader allows no other crossing): the node's image
+      // through the faces is the cutout's own Gamma node and takes the cutout's nearest face next.
+      std::array<double, 3> image = p;
+      for (const Face* f : crossed) image[f->axis] = g.coord(f->axis, nearest_mirror_layer(g, *f, image[f->axis]));
+      tied = nearest_cutout_faces(image, &p);
     }
-    if (!tied.empty()) {  // average of the tied faces' expansions
+    if (tied.size() == 1) {
+      crossed.push_back(&faces_[std::size_t(tied[0])]);
+      ids.push_back(tied[0]);
+      tied.clear();
+    }
+    if (!tied.empty()) {  // average of the tied faces' expansions (after the crossed faces, if any)
       Builder all{g, d, spec_.mirror, crossed, ids, {}, {}};
       for (int id : tied) {
-        const std::vector<const Face*> one{&faces_[std::size_t(id)]};
-        const std::vector<int> one_id{id};
+        std::vector<const Face*> one = crossed;
+        std::vector<int> one_id = ids;
+        one.push_back(&faces_[std::size_t(id)]);
+        one_id.push_back(id);
         Builder b{g, d, spec_.mirror, one, one_id, {}, {}};
         b.expand(0, idx, p, 1.0 / double(tied.size()));
         for (const auto& t : b.nodes) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "horizon/core/deck.hpp"
 #include "horizon/core/errors.hpp"
@@ -107,4 +108,43 @@ TEST(DiffusionCutouts, SlicesAreWrittenAtEveryOutput) {
       EXPECT_EQ(lines, 48 * 48);
     }
   EXPECT_EQ(slices, 2);  // initial and final
+}
+
+// A cutout may cross a face of the Omega box only where the face is a symmetry plane (the quarter-cube example);
+// every other crossing is refused naming the cutout, the face and what is missing.
+TEST(DiffusionCutouts, CrossingOnlyASymmetryPlane) {
+  const std::string deck = std::string(HORIZON_SOURCE_DIR) + "/examples/diffusion-3d-cube-cutout-quarter/deck.yaml";
+  auto error = [&](std::vector<std::string> ov) {
+    ov.push_back("output.dir=" + horizon::testing::hz("cross"));
+    try {
+      (void)horizon::registry::make_problem(horizon::Deck::load(deck, ov));
+    } catch (const horizon::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error({}), "");
+  EXPECT_EQ(error({"discretization.cells=[80,80,128]"}), "");  // the same nodes at 4x the resolution
+  auto penny_at = [](const std::string& center) {
+    return "domain.cutouts=[{shape: cylinder, center: " + center + ", radius: 0.7, half_length: 0.1, axis: z, boundary: "
+           "{top: {type: neumann, value: 0}, bottom: {type: neumann, value: 0}}}]";
+  };
+  struct Case {
+    std::vector<std::string> ov;
+    const char* why;
+  };
+  const std::vector<Case> cases{
+      {{"boundary.x-={type: dirichlet, value: 0}"}, "boundary.x- is not a zero-flux Neumann face"},
+      {{"boundary.y-={type: neumann, value: 0.5}"}, "boundary.y- is not a zero-flux Neumann face"},
+      {{"boundary.x-={type: neumann, value: 0*t + y}"}, "boundary.x- is not a zero-flux Neumann face"},
+      {{penny_at("[0.05, 0, 0]")}, "not symmetric about the face x-"},
+      {{"domain.omega={lo: [0.02, 0, -1], hi: [1, 1, 1]}", penny_at("[0.02, 0, 0]")},
+       "lies neither on a node layer nor midway"},
+  };
+  for (const Case& c : cases) {
+    const std::string e = error(c.ov);
+    EXPECT_NE(e.find("domain.cutouts[0]"), std::string::npos) << c.ov[0] << ": " << e;
+    EXPECT_NE(e.find("crosses the face"), std::string::npos) << c.ov[0] << ": " << e;
+    EXPECT_NE(e.find(c.why), std::string::npos) << c.ov[0] << ": " << e;
+  }
 }

@@ -43,6 +43,9 @@ class BoxLift {
   /// outermost node layers of every axis: an Omega node, or a Gamma or gap node of a cutout), else -1 (beyond a face
   /// of the box: a Gamma node of the box's own, whose value E gives W as for the box alone).
   std::int64_t box_layer(std::int64_t padded) const;
+  /// The node's layer along axis() when it lies within B's layers on that axis (beyond B's faces on the other axes or
+  /// not: there W_B, constant across those zero-flux faces, is W of this layer), else -1.
+  std::int64_t axis_layer(std::int64_t padded) const;
 
  private:
   int axis_ = 0;
