@@ -72,7 +72,8 @@ const schema::Schema& diffusion_schema() {
              "Gamma: the nodes within delta of Omega (layer) or every node outside Omega (complement, the paper's 5.2)"),
       like(key("domain.cutouts", Type::list, "",
                "shapes removed from Omega (open interiors), each with the keys of domain.omega; box, sphere and "
-               "cylinder inside a box Omega keep today's rules, other shapes make Omega a shape (docs/geometry.md)"),
+               "cylinder inside a box Omega (or across its symmetry planes: zero-flux faces on node layers, "
+               "docs/diffusion.md) keep today's rules, other shapes make Omega a shape (docs/geometry.md)"),
            "domain.omega"),
       key("domain.cutouts[].boundary", Type::map, "",
           "the cutout's conditions: faces (box: x- ... z+; cylinder: top, bottom) {type, value}, or volume"),
