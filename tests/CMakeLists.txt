@@ -69,7 +69,7 @@ if(HORIZON_ENABLE_MPI)
   add_executable(horizon_h5_compare mpi/h5_compare.cpp)
   target_compile_options(horizon_h5_compare PRIVATE ${HORIZON_WARNINGS})
   target_link_libraries(horizon_h5_compare PRIVATE horizon_deps)
-  foreach(case 3d 3d-rk4 2d 2d-faces 2d-faces-vp 2d-faces-exponential restart)
+  foreach(case 3d 3d-rk4 3d-quarter 2d 2d-faces 2d-faces-vp 2d-faces-exponential restart)
     add_test(NAME mpi.${case}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_backend.sh $<TARGET_FILE:horizon>
               ${CMAKE_CURRENT_BINARY_DIR}/mpi-scratch/${case} ${PROJECT_SOURCE_DIR} $<TARGET_FILE:horizon_h5_compare> ${case})

@@ -32,7 +32,9 @@ std::unique_ptr<Stepper> make_explicit(DiffusionSystem& sys, const IntegratorCon
 template <std::unique_ptr<Stepper> (*F)(DiffusionSystem&, const IntegratorConfig&)>
 std::unique_ptr<Stepper> with_operator(DiffusionSystem& sys, const IntegratorConfig& cfg) {
   sys.op();  // the operator's plans first, then the stepper's (preconditioner) plans
-  if (cfg.adaptive) sys.double_op();  // precision float: adaptive bdf2 starts in double (its plans now)
+  // precision float: adaptive bdf2 starts in double (its plans now), except on a lifted field (time.lift: box), whose
+  // start runs in float (Bdf2Stepper): no double plans, which cost as long to measure as the float ones
+  if (cfg.adaptive && !cfg.lift) sys.double_op();
   return F(sys, cfg);
 }
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # MPI backend tests: P = 1..4 ranks give the serial fields to <= 1e-12 relative; restart across rank counts matches.
-# $1 horizon, $2 scratch, $3 source dir, $4 h5_compare, $5 case (3d | 3d-rk4 | 2d | 2d-faces | 2d-faces-vp |
-# 2d-faces-exponential | restart).
+# $1 horizon, $2 scratch, $3 source dir, $4 h5_compare, $5 case (3d | 3d-rk4 | 3d-quarter | 2d | 2d-faces |
+# 2d-faces-vp | 2d-faces-exponential | restart).
 source "$(dirname "$0")/../support/cli_common.sh"
 CMP="$4"; CASE="$5"
 if ! "$H" list | grep -qE '^backends:.*\bmpi\b'; then echo "skipped: MPI not built"; exit 0; fi
@@ -16,6 +16,10 @@ case "$CASE" in
     # 26 planes along z: at P = 4 (slabs of 7) the cutout's mirror maps read values of the neighbouring slab.
     ARGS=("discretization.cells=[24,24,26]" "time.t_final=0.003" "output.every=7" "discretization.planner=estimate")
     [ "$CASE" = 3d-rk4 ] && ARGS+=("time.integrator=rk4") ;;
+  3d-quarter)
+    # Symmetry planes x = 0, y = 0 crossed by the penny: its Gamma nodes beyond them take two mirrors.
+    DECK="$SRC/examples/diffusion-3d-cube-cutout-quarter/deck.yaml"
+    ARGS=("time.t_final=0.003" "output.every=7" "discretization.planner=estimate") ;;
   2d)
     DECK="$SRC/examples/diffusion-2d-nonlinear/deck.yaml"
     ARGS=("discretization.cells=[32,32]" "time.t_final=0.05" "output.every=2" "discretization.planner=estimate") ;;
