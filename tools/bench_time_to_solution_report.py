@@ -106,7 +106,7 @@ def main(out):
         import matplotlib.pyplot as plt
     except ImportError:
         return
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = plt.subplots(figsize=(10, 5.2))
     series = {}
     for r in rows:
         series.setdefault((r["integ"], r["prec"], r["th"]), []).append(r)
@@ -125,7 +125,7 @@ def main(out):
     ax.set_xlabel("wall time, s (the whole `horizon run`; Euler: its time loop, extrapolated)")
     ax.set_ylabel("max probe difference vs RKL2 dt 1e-3")
     ax.set_title("3D cube 128³, t = 0 → 1 (dotted: issue 17's 3e-4 and 3 s)", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     fig.savefig(os.path.join(out, "work_precision.png"), dpi=120)
 

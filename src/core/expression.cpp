@@ -111,6 +111,12 @@ bool Expression::independent_of(const std::string& name) const {
   return used.find(name) == used.end();
 }
 
+std::optional<double> Expression::constant() const {
+  if (!impl_->parser.GetUsedVar().empty()) return std::nullopt;
+  const std::vector<double> zero(variables_.size(), 0.0);
+  return (*this)(zero.data());
+}
+
 Expression read_expression(const DeckNode& node, const std::string& key,
                            const std::vector<std::string>& variables) {
   std::string text = node.scalar_text(key);

@@ -24,12 +24,7 @@ const Face* find_face(const BoundarySpec& b, int axis, int sign) {
 }
 
 // The value of a face's data, or NaN when it depends on a variable (x, y, z, t).
-double constant_value(const Face& f) {
-  for (const std::string& v : f.value.variables())
-    if (!f.value.independent_of(v)) return std::nan("");
-  std::vector<double> zero(f.value.variables().size(), 0.0);
-  return f.value(zero.data());
-}
+double constant_value(const Face& f) { return f.value.constant().value_or(std::nan("")); }
 
 // First and last node index of the Omega box along the axis of its faces lo and hi (the outermost layers).
 std::array<std::int64_t, 2> box_nodes(const Grid& g, const Face& lo, const Face& hi) {

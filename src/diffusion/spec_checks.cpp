@@ -135,7 +135,7 @@ void check_cutout_geometry(const DeckNode& c, int dim, std::size_t index, const 
       const Face* f = nullptr;
       for (const Face& o : s.boundary.outer)
         if (o.axis == a && o.sign == sgn) f = &o;
-      if (!f || f->type != BcType::neumann || !is_zero_constant(f->value))
+      if (!f || f->type != BcType::neumann || f->value.constant() != std::optional<double>(0.0))
         why = fmt::format("boundary.{} is not a zero-flux Neumann face", face);
       else if (!symmetry_plane_on_nodes(s.grid, *f))
         why = fmt::format("the face {} at {} lies neither on a node layer nor midway between two (the mirror would "
@@ -149,14 +149,6 @@ void check_cutout_geometry(const DeckNode& c, int dim, std::size_t index, const 
                            "symmetric about it); here {} (to cut Omega's edge, make the Omega box smaller)",
                            index, face, why));
     }
-}
-
-// Does e depend on no variable and evaluate to 0?
-bool is_zero_constant(const Expression& e) {
-  for (const std::string& v : e.variables())
-    if (!e.independent_of(v)) return false;
-  std::vector<double> zero(e.variables().size(), 0.0);
-  return e(zero.data()) == 0.0;
 }
 
 // Is face f a plane about which the nearest mirror maps nodes onto nodes exactly: on a node layer (whole-sample) or

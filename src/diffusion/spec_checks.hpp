@@ -14,8 +14,6 @@ namespace horizon::diffusion {
 void check_cutout_geometry(const DeckNode& c, int dim, std::size_t index, const Shape& sh, const DiffusionSpec& s);
 /// Is the face on a node layer or midway between two, so that the nearest mirror maps nodes onto nodes exactly?
 bool symmetry_plane_on_nodes(const Grid& g, const Face& f);
-/// Does e depend on no variable and evaluate to 0?
-bool is_zero_constant(const Expression& e);
 /// The kernel constant c of kernel.normalize (continuum: from the continuum second moment; discrete: from the grid's).
 double normalization_constant(KernelType type, const std::string& normalize, const Grid& g, double delta, const DeckNode& k);
 /// The spectral-radius bound of the semi-discrete operator; an input error (at diffusivity or nonlinear.f) when it is

@@ -1,6 +1,8 @@
 // Unit tests of Expression (muparser 2.3.3): constants, variables, errors, copies, independent_of, operators, logs.
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -76,6 +78,15 @@ TEST(Expression, IndependentOf) {
   EXPECT_TRUE(f.independent_of("not_a_variable"));
   EXPECT_TRUE(Expression("3", {"x"}).independent_of("x"));
   EXPECT_FALSE(Expression(Expression("x", {"x"})).independent_of("x"));  // survives a copy
+}
+
+// constant(): the value of an expression of no variable (a symmetry plane's zero flux, the lift's face data).
+TEST(Expression, ConstantOnlyWithoutVariables) {
+  EXPECT_EQ(Expression("2*3 - 6", {"x", "t"}).constant(), std::optional<double>(0.0));
+  EXPECT_EQ(Expression("0.5", {"x"}).constant(), std::optional<double>(0.5));
+  EXPECT_FALSE(Expression("0*x", {"x"}).constant().has_value());  // uses x, even if the value cannot change
+  EXPECT_FALSE(Expression("t", {"x", "t"}).constant().has_value());
+  EXPECT_FALSE(Expression(Expression("x", {"x"})).constant().has_value());  // survives a copy
 }
 
 TEST(Expression, TernaryComparisonsAndLogicalOperators) {

@@ -37,6 +37,8 @@ class Expression {
   const std::vector<std::string>& variables() const { return variables_; }
   /// True when the expression does not use variable `name` (lets callers hoist work).
   bool independent_of(const std::string& name) const;
+  /// The value when the expression uses none of its variables (a constant), else nullopt.
+  std::optional<double> constant() const;
 
  private:
   struct Impl;
