@@ -143,6 +143,20 @@ void check_cutout_geometry(const DeckNode& c, int dim, std::size_t index, const 
       else if (std::abs(lo[a] + hi[a] - 2 * b) > 1e-9 * s.grid.spacing[a] * 1e3)
         why = fmt::format("the cutout is not symmetric about the face {} (it spans [{}, {}] on that axis)", face, lo[a],
                           hi[a]);
+      else if (index < s.boundary.cutout_volume.size() && s.boundary.cutout_volume[index])
+        why = "a cutout with a volume constraint (boundary.volume) cannot cross it (its nodes beyond the plane would "
+              "mirror onto its own nodes)";
+      else if (index < s.boundary.cutout_faces.size()) {
+        // The cutout's two faces on this axis: the one beyond the plane is never used (its nodes take the mirror
+        // first), so it must say what the one inside says.
+        const Face* pair[2] = {nullptr, nullptr};
+        for (const Face& cf : s.boundary.cutout_faces[index])
+          if (cf.axis == a) pair[cf.position < b ? 0 : 1] = &cf;
+        if (pair[0] && pair[1] &&
+            (pair[0]->type != pair[1]->type || text::squeezed(pair[0]->value.text()) != text::squeezed(pair[1]->value.text())))
+          why = fmt::format("its faces {} and {} on either side of the plane carry different conditions (the one beyond "
+                            "the plane would be ignored)", pair[0]->name, pair[1]->name);
+      }
       if (!why.empty())
         c.fail(fmt::format("cutout {} crosses the face {} of the Omega box: cutouts must lie inside Omega, except across "
                            "a symmetry plane (a zero-flux Neumann face on or midway between node layers, the cutout "
@@ -343,6 +357,8 @@ void check_domain(const DeckNode& root, const DiffusionSpec& s) {
   for (std::size_t c = 0; c < d.cutouts.size(); ++c)
     for (const Face& f : s.boundary.cutout_faces[c]) {
       const int a = f.axis;
+      const double tol = 1e-9 * g.spacing[a];
+      if (f.position < d.omega_lo[a] - tol || f.position > d.omega_hi[a] + tol) continue;  // beyond a symmetry plane
       const double need = s.delta + g.spacing[a];
       const double room = f.sign > 0 ? f.position - d.omega_lo[a] : d.omega_hi[a] - f.position;  // towards Omega
       if (room < need * (1 - 1e-9))

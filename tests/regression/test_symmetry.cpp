@@ -94,3 +94,29 @@ TEST(Symmetry, QuarterCubeEqualsFullCubeLiftedBdf2) {
 }
 
 }  // namespace
+
+namespace {
+
+// A box cutout across both planes with Dirichlet faces: its faces beyond the planes are never mirrored through, the
+// nodes on a plane inside it take the face inside (their tie in the full cube averages two equal mirrors).
+TEST(Symmetry, QuarterCubeEqualsFullCubeBoxCutout) {
+  const std::vector<std::string> ov{
+      "domain.cutouts=[{shape: box, lo: [-0.3,-0.3,-0.1], hi: [0.3,0.3,0.1], boundary: {x-: {type: dirichlet, value: "
+      "0.5}, x+: {type: dirichlet, value: 0.5}, y-: {type: neumann, value: 0}, y+: {type: neumann, value: 0}, z-: "
+      "{type: neumann, value: 0}, z+: {type: neumann, value: 0}}}]",
+      "probes=[[0,0,0.5],[0.35,0,0],[0,0.35,0.05],[0.2,0.1,0.15],[0.6,0.6,-0.12]]", "time.t_final=0.05",
+      "output.fields=false", "output.every=0", "reference=null", "threads=1"};
+  std::vector<std::string> f = ov;
+  f.push_back("output.slices=false");
+  const auto full = horizon::testing::run_example("diffusion-3d-cube-cutout/deck.yaml", f);
+  const auto quarter = horizon::testing::run_example("diffusion-3d-cube-cutout-quarter/deck.yaml", ov);
+  EXPECT_EQ(full["steps"], quarter["steps"]);
+  ASSERT_EQ(quarter["probes"].size(), 5u);
+  for (std::size_t p = 0; p < 5; ++p) {
+    const double a = full["probes"][p]["u"].get<double>(), b = quarter["probes"][p]["u"].get<double>();
+    EXPECT_GT(a, 0.1) << p;
+    EXPECT_NEAR(a, b, 1e-12) << "probe " << p;
+  }
+}
+
+}  // namespace

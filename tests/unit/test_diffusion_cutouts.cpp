@@ -129,6 +129,12 @@ TEST(DiffusionCutouts, CrossingOnlyASymmetryPlane) {
     return "domain.cutouts=[{shape: cylinder, center: " + center + ", radius: 0.7, half_length: 0.1, axis: z, boundary: "
            "{top: {type: neumann, value: 0}, bottom: {type: neumann, value: 0}}}]";
   };
+  auto box_cut = [](const std::string& x_minus) {  // a box cutout across x = 0 and y = 0
+    const std::string z = "{type: neumann, value: 0}";
+    return "domain.cutouts=[{shape: box, lo: [-0.3, -0.3, -0.1], hi: [0.3, 0.3, 0.1], boundary: {x-: " + x_minus +
+           ", x+: " + z + ", y-: " + z + ", y+: " + z + ", z-: " + z + ", z+: " + z + "}}]";
+  };
+  EXPECT_EQ(error({box_cut("{type: neumann, value: 0}")}), "");  // the same condition on both: accepted
   struct Case {
     std::vector<std::string> ov;
     const char* why;
@@ -140,6 +146,10 @@ TEST(DiffusionCutouts, CrossingOnlyASymmetryPlane) {
       {{penny_at("[0.05, 0, 0]")}, "not symmetric about the face x-"},
       {{"domain.omega={lo: [0.02, 0, -1], hi: [1, 1, 1]}", penny_at("[0.02, 0, 0]")},
        "lies neither on a node layer nor midway"},
+      {{"domain.cutouts=[{shape: cylinder, center: [0, 0, 0], radius: 0.7, half_length: 0.1, axis: z, "
+        "boundary: {volume: 0}}]"},
+       "a cutout with a volume constraint"},
+      {{box_cut("{type: neumann, value: 1}")}, "faces x- and x+ on either side of the plane carry different"},
   };
   for (const Case& c : cases) {
     const std::string e = error(c.ov);
