@@ -357,8 +357,7 @@ void check_domain(const DeckNode& root, const DiffusionSpec& s) {
   for (std::size_t c = 0; c < d.cutouts.size(); ++c)
     for (const Face& f : s.boundary.cutout_faces[c]) {
       const int a = f.axis;
-      const double tol = 1e-9 * g.spacing[a];
-      if (f.position < d.omega_lo[a] - tol || f.position > d.omega_hi[a] + tol) continue;  // beyond a symmetry plane
+      if (!engine::within_omega_box(g, d, f)) continue;  // beyond a symmetry plane the cutout crosses
       const double need = s.delta + g.spacing[a];
       const double room = f.sign > 0 ? f.position - d.omega_lo[a] : d.omega_hi[a] - f.position;  // towards Omega
       if (room < need * (1 - 1e-9))

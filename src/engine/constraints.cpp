@@ -118,6 +118,11 @@ std::int64_t first_inner_layer(const Grid& g, const Face& f) {
          g.first[a];
 }
 
+bool within_omega_box(const Grid& g, const DomainSpec& ds, const Face& f) {
+  const double tol = 1e-9 * g.spacing[f.axis];
+  return f.position >= ds.omega_lo[f.axis] - tol && f.position <= ds.omega_hi[f.axis] + tol;
+}
+
 std::int64_t nearest_mirror_layer(const Grid& g, const Face& f, double xg) {
   const int a = f.axis, s = f.sign;
   const double b = f.position, h = g.spacing[a];
@@ -187,19 +192,16 @@ Constraints::Constraints(const Grid& g, const DomainSpec& ds, const Domain& d, B
           continue;
         // A face outside the Omega box (beyond a symmetry plane the cutout crosses) is never mirrored through: the
         // plane's mirror comes first, and its twin inside carries the same condition (check_cutout_geometry).
-        auto usable = [&](const Face& f) {
-          const double tol = 1e-9 * g.spacing[f.axis];
-          return f.position >= ds.omega_lo[f.axis] - tol && f.position <= ds.omega_hi[f.axis] + tol;
-        };
         double best = 1e300;
         for (const Face& f : spec_.cutout_faces[c]) {
           const double dd = f.sign * (q[f.axis] - f.position);
-          if (dd > 0 && usable(f)) best = std::min(best, dd);
+          if (dd > 0 && within_omega_box(g, ds, f)) best = std::min(best, dd);
         }
         for (std::size_t fi = 0; fi < spec_.cutout_faces[c].size(); ++fi) {
           const Face& f = spec_.cutout_faces[c][fi];
           const double dd = f.sign * (q[f.axis] - f.position);
-          if (dd > 0 && usable(f) && dd <= best + 1e-9 * g.spacing[f.axis]) out.push_back(cut_base[c] + int(fi));
+          if (dd > 0 && within_omega_box(g, ds, f) && dd <= best + 1e-9 * g.spacing[f.axis])
+            out.push_back(cut_base[c] + int(fi));
         }
       }
       return out;

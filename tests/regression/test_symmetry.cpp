@@ -40,6 +40,20 @@ Field run_steps(const std::string& example, const std::vector<std::string>& ov, 
   return {g, std::vector<double>(m.u(), m.u() + g.padded_size()), m.system().domain().kind};
 }
 
+// The two runs' summaries: the same step count (summary key `steps_key`), `n` probes, each above `floor` in the full
+// run (the probe sees the solution, not its initial 0) and equal in both to 1e-12.
+void expect_same_probes(const nlohmann::json& full, const nlohmann::json& quarter, const char* steps_key,
+                        std::size_t n, double floor) {
+  EXPECT_EQ(full[steps_key], quarter[steps_key]);
+  ASSERT_EQ(full["probes"].size(), n);
+  ASSERT_EQ(quarter["probes"].size(), n);
+  for (std::size_t p = 0; p < n; ++p) {
+    const double a = full["probes"][p]["u"].get<double>(), b = quarter["probes"][p]["u"].get<double>();
+    EXPECT_GT(a, floor) << p;
+    EXPECT_NEAR(a, b, 1e-12) << "probe " << p;
+  }
+}
+
 TEST(Symmetry, QuarterCubeEqualsFullCubeEuler) {
   const Field full = run_steps("diffusion-3d-cube-cutout/deck.yaml", {"reference=null"}, 300);
   const Field quarter = run_steps("diffusion-3d-cube-cutout-quarter/deck.yaml", {}, 300);
@@ -84,18 +98,8 @@ TEST(Symmetry, QuarterCubeEqualsFullCubeLiftedBdf2) {
   q.push_back("discretization.cells=[40,40,64]");
   const auto full = horizon::testing::run_example("diffusion-3d-cube-cutout/deck.yaml", f);
   const auto quarter = horizon::testing::run_example("diffusion-3d-cube-cutout-quarter/deck.yaml", q);
-  EXPECT_EQ(full["accepted_steps"], quarter["accepted_steps"]);
-  ASSERT_EQ(full["probes"].size(), 6u);
-  for (std::size_t p = 0; p < 6; ++p) {
-    const double a = full["probes"][p]["u"].get<double>(), b = quarter["probes"][p]["u"].get<double>();
-    EXPECT_GT(a, 1e-3) << p;
-    EXPECT_NEAR(a, b, 1e-12) << "probe " << p;
-  }
+  expect_same_probes(full, quarter, "accepted_steps", 6, 1e-3);
 }
-
-}  // namespace
-
-namespace {
 
 // A box cutout across both planes with Dirichlet faces: its faces beyond the planes are never mirrored through, the
 // nodes on a plane inside it take the face inside (their tie in the full cube averages two equal mirrors).
@@ -110,13 +114,7 @@ TEST(Symmetry, QuarterCubeEqualsFullCubeBoxCutout) {
   f.push_back("output.slices=false");
   const auto full = horizon::testing::run_example("diffusion-3d-cube-cutout/deck.yaml", f);
   const auto quarter = horizon::testing::run_example("diffusion-3d-cube-cutout-quarter/deck.yaml", ov);
-  EXPECT_EQ(full["steps"], quarter["steps"]);
-  ASSERT_EQ(quarter["probes"].size(), 5u);
-  for (std::size_t p = 0; p < 5; ++p) {
-    const double a = full["probes"][p]["u"].get<double>(), b = quarter["probes"][p]["u"].get<double>();
-    EXPECT_GT(a, 0.1) << p;
-    EXPECT_NEAR(a, b, 1e-12) << "probe " << p;
-  }
+  expect_same_probes(full, quarter, "steps", 5, 0.1);
 }
 
 }  // namespace

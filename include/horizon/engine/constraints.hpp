@@ -48,6 +48,9 @@ std::int64_t mirror_reach_planes(const Grid& g, const DomainSpec& ds, const Boun
 /// The grid's own index (g.first counted off) along f.axis of the outermost node layer on Omega's side of face f (a
 /// layer within 1e-9 of the spacing of the face counts as inside).
 std::int64_t first_inner_layer(const Grid& g, const Face& f);
+/// Does face f (a cutout's) lie within the Omega box's extent on its axis (within 1e-9 of the spacing)? A face of a
+/// cutout that crosses a symmetry plane lies beyond it and is never mirrored through.
+bool within_omega_box(const Grid& g, const DomainSpec& ds, const Face& f);
 /// Mirror::nearest for a node at coordinate xg beyond face f: the index of the node nearest its reflection x_b - d n,
 /// or first_inner_layer(g, f) when that node lies beyond the face too.
 std::int64_t nearest_mirror_layer(const Grid& g, const Face& f, double xg);
